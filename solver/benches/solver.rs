@@ -79,7 +79,7 @@ fn fluid_pass(c: &mut Criterion) {
         let terms = FluidTerms::new(&ph, meltsph::Kernel::new(ph.kernel, ph.h()).w(ph.dx));
         let mut out = vec![Rates::default(); p.len()];
         let mut points = Vec::new();
-        pack(&p, None, &mut points);
+        pack(&p, &mut points);
         g.throughput(Throughput::Elements(p.len() as u64));
         g.bench_function(BenchmarkId::new("continuity+momentum", p.len()), |b| {
             b.iter(|| fluid_rates(&k, &terms, black_box(&points), &list, None, &mut out))

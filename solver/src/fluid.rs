@@ -122,9 +122,9 @@ pub struct FluidPoint {
     pub fluid: f64,
 }
 
-/// Packs the particle arrays into `out` (one pass, parallel). `visc_vel` overrides the
-/// velocity of the viscous term (walls' ghost velocities); `None` uses the velocity.
-pub fn pack(particles: &Particles, visc_vel: Option<&[Vec2]>, out: &mut Vec<FluidPoint>) {
+/// Packs the particle arrays into `out` (one pass, parallel). The velocity of the viscous term
+/// is the velocity; the caller overwrites it for walls with their no-slip ghost velocities.
+pub fn pack(particles: &Particles, out: &mut Vec<FluidPoint>) {
     out.resize(particles.len(), FluidPoint::default());
     out.par_iter_mut()
         .enumerate()
@@ -134,7 +134,7 @@ pub fn pack(particles: &Particles, visc_vel: Option<&[Vec2]>, out: &mut Vec<Flui
             *o = FluidPoint {
                 pos: particles.pos[i],
                 vel: particles.vel[i],
-                visc_vel: visc_vel.map_or(particles.vel[i], |v| v[i]),
+                visc_vel: particles.vel[i],
                 rho,
                 p: particles.pressure[i],
                 vol: particles.mass[i] / rho,

@@ -100,7 +100,6 @@ pub struct Simulation {
     built_at: Vec<Vec2>,
     walls: Vec<u32>,
     wall_state: Vec<WallState>,
-    visc_vel: Vec<Vec2>,
     pos0: Vec<Vec2>,
     vel0: Vec<Vec2>,
     rho0: Vec<f64>,
@@ -133,11 +132,6 @@ impl Simulation {
             built_at: Vec::with_capacity(n),
             walls: Vec::new(),
             wall_state: Vec::new(),
-            visc_vel: if physics.viscosity.is_some() {
-                Vec::with_capacity(n)
-            } else {
-                Vec::new()
-            },
             pos0: vec![Vec2::zeros(); n],
             vel0: vec![Vec2::zeros(); n],
             rho0: vec![0.0; n],
@@ -223,10 +217,7 @@ impl Simulation {
         self.particles.heap_bytes()
             + self.neighbours.heap_bytes()
             + self.search.heap_bytes()
-            + v2 * (self.built_at.capacity()
-                + self.visc_vel.capacity()
-                + self.pos0.capacity()
-                + self.vel0.capacity())
+            + v2 * (self.built_at.capacity() + self.pos0.capacity() + self.vel0.capacity())
             + 8 * self.rho0.capacity()
             + size_of::<Rates>() * self.rates.capacity()
             + size_of::<FluidPoint>() * self.points.capacity()
@@ -424,18 +415,12 @@ impl Simulation {
             self.particles.pressure[w as usize] = s.pressure;
             self.particles.rho[w as usize] = s.rho;
         }
+        fluid::pack(&self.particles, &mut self.points);
         if physics.viscosity.is_some() {
-            self.visc_vel.clear();
-            self.visc_vel.extend_from_slice(&self.particles.vel);
             for (s, &w) in self.wall_state.iter().zip(&self.walls) {
-                self.visc_vel[w as usize] = s.ghost_vel;
+                self.points[w as usize].visc_vel = s.ghost_vel;
             }
         }
-        let visc_vel = physics
-            .viscosity
-            .is_some()
-            .then_some(self.visc_vel.as_slice());
-        fluid::pack(&self.particles, visc_vel, &mut self.points);
         self.phases.walls += t.elapsed();
         let t = Instant::now();
         let body = match (&physics.surface, &mut self.surface) {
