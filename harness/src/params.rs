@@ -171,7 +171,7 @@ pub enum ParamError {
 
 /// Declares a parameter struct with its defaults, units and allowed ranges.
 ///
-/// ```ignore
+/// ```text
 /// case_params! {
 ///     /// Parameters of the dam break.
 ///     pub struct DamBreakParams {
