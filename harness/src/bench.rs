@@ -8,7 +8,7 @@
 //! neighbour lists, scratch buffers) divided by the particle count.
 
 use anyhow::Context;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -19,7 +19,7 @@ use crate::cases::{dam_break, square_droplet};
 use crate::output::write_atomic;
 
 /// One row of `performance.csv`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BenchRow {
     /// Scene name.
     pub case: String,
@@ -39,7 +39,7 @@ pub struct BenchRow {
 
 /// Where the time of a configuration goes: the phase, its seconds over the timed steps of the
 /// last repeat, and its fraction of the step.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PhaseRow {
     /// Scene name.
     pub case: String,
@@ -221,6 +221,97 @@ pub fn run(out: &Path, opts: &BenchOptions) -> anyhow::Result<Vec<BenchRow>> {
     Ok(rows)
 }
 
+/// The report's performance section from `out/performance.csv` and
+/// `out/performance_phases.csv` (empty text when `bench` has not written them).
+pub fn report_section(out: &Path) -> anyhow::Result<String> {
+    use std::fmt::Write as _;
+    let path = out.join("performance.csv");
+    if !path.exists() {
+        return Ok(String::new());
+    }
+    let rows: Vec<BenchRow> = csv::Reader::from_path(&path)
+        .with_context(|| format!("reading {}", path.display()))?
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("parsing {}", path.display()))?;
+    let phases_path = out.join("performance_phases.csv");
+    let phases: Vec<PhaseRow> = if phases_path.exists() {
+        csv::Reader::from_path(&phases_path)?
+            .deserialize()
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("parsing {}", phases_path.display()))?
+    } else {
+        Vec::new()
+    };
+    let mut s = String::new();
+    s.push_str(
+        "## Performance
+
+",
+    );
+    s.push_str(
+        "`harness bench`: fixed numbers of steps, the median of the repeats, particles counting \
+         walls ([performance.csv](performance.csv), [performance_phases.csv](performance_phases.csv)). \
+         The machine is shared; compare ratios within one run. `2 threads / 1` is the speed-up of \
+         the same configuration; the phase columns are the fractions of the step.\n\n",
+    );
+    let names: Vec<String> = {
+        let mut v: Vec<String> = phases.iter().map(|p| p.phase.clone()).collect();
+        let mut seen = std::collections::HashSet::new();
+        v.retain(|p| seen.insert(p.clone()));
+        v
+    };
+    s.push_str(
+        "| case | particles | steps | threads | particle-steps/s | B/particle | 2 threads / 1 |",
+    );
+    for n in &names {
+        let _ = write!(s, " {n} |");
+    }
+    s.push_str("\n| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
+    for _ in &names {
+        s.push_str(" ---: |");
+    }
+    s.push('\n');
+    for r in &rows {
+        let single = rows
+            .iter()
+            .find(|o| o.case == r.case && o.particles == r.particles && o.threads == 1);
+        let speedup = match single {
+            Some(o) if r.threads > 1 => {
+                format!("{:.2}", r.particle_steps_per_s / o.particle_steps_per_s)
+            }
+            _ => String::new(),
+        };
+        let _ = write!(
+            s,
+            "| {} | {} | {} | {} | {:.3e} | {:.0} | {} |",
+            r.case,
+            r.particles,
+            r.steps,
+            r.threads,
+            r.particle_steps_per_s,
+            r.bytes_per_particle,
+            speedup
+        );
+        for n in &names {
+            let f = phases
+                .iter()
+                .find(|p| {
+                    p.case == r.case
+                        && p.particles == r.particles
+                        && p.threads == r.threads
+                        && &p.phase == n
+                })
+                .map(|p| format!("{:.1} %", 100.0 * p.fraction))
+                .unwrap_or_default();
+            let _ = write!(s, " {f} |");
+        }
+        s.push('\n');
+    }
+    s.push('\n');
+    Ok(s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -259,5 +350,15 @@ mod tests {
             rows.iter()
                 .all(|r| r.particle_steps_per_s > 0.0 && r.bytes_per_particle > 100.0)
         );
+        let section = report_section(dir.path()).unwrap();
+        assert!(section.starts_with("## Performance"));
+        for r in &rows {
+            assert!(
+                section.contains(&format!("| {} | {} | 2 | 1 |", r.case, r.particles)),
+                "{section}"
+            );
+        }
+        assert!(section.contains("| fluid |"), "{section}");
+        assert_eq!(report_section(&dir.path().join("none")).unwrap(), "");
     }
 }

@@ -791,6 +791,7 @@ pub fn render(out: &Path, registry: &[&dyn Case], reference_root: &Path) -> anyh
     // Speed against error.
     s.push_str("## Speed against error\n\n");
     s.push_str(&convergence::report_section(out)?);
+    s.push_str(&crate::bench::report_section(out)?);
 
     // One section per case.
     let ref_rel = relative(out, reference_root);

@@ -12,7 +12,11 @@ use meltsph::kernel::WendlandC2;
 use meltsph::neighbours::{CellList, NeighbourList};
 use meltsph::physics::{DensityDiffusion, Viscosity};
 use meltsph::surface::curvature::{CurvatureOptions, curvature};
-use meltsph::surface::{CurvatureScheme, DetectionSettings, SurfacePhysics, SurfaceState};
+use meltsph::surface::gradient::surface_gradient;
+use meltsph::surface::{
+    CurvatureScheme, DetectionSettings, GradientOptions, GradientScheme, SurfacePhysics,
+    SurfaceState,
+};
 use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, Vec2, with_kernel};
 
 /// Particle counts of the benches (fluid particles, approximately).
@@ -95,7 +99,15 @@ fn surface_passes(c: &mut Criterion) {
         let kernel = meltsph::Kernel::new(ph.kernel, ph.h());
         let mut list = NeighbourList::default();
         CellList::new().build(&p.pos, 2.2 * ph.h(), &mut list);
+        // The curvature and gradient benches read the analysed state, also when a filter
+        // leaves the analysis bench out.
         let mut state = SurfaceState::default();
+        with_kernel!(kernel, |k| state.analyse(
+            &k,
+            &p,
+            &list,
+            Some(&DetectionSettings::default())
+        ));
         g.throughput(Throughput::Elements(p.len() as u64));
         g.bench_function(BenchmarkId::new("moments+detection", p.len()), |b| {
             b.iter(|| {
@@ -119,6 +131,31 @@ fn surface_passes(c: &mut Criterion) {
                             scheme,
                             &opts,
                             &state.inputs(&p, &list),
+                            &mut out
+                        ))
+                    })
+                },
+            );
+        }
+        // A Gaussian temperature over the droplet for the surface-gradient schemes.
+        let temperature: Vec<f64> = p
+            .pos
+            .iter()
+            .map(|x| 300.0 + 1000.0 * (-x.norm_squared() / (4e-3 * 4e-3)).exp())
+            .collect();
+        for scheme in GradientScheme::ALL {
+            let mut out = Vec::new();
+            let opts = GradientOptions::default();
+            g.bench_function(
+                BenchmarkId::new(format!("gradient/{}", scheme.name()), p.len()),
+                |b| {
+                    b.iter(|| {
+                        with_kernel!(kernel, |k| surface_gradient(
+                            &k,
+                            scheme,
+                            &opts,
+                            &state.inputs(&p, &list),
+                            &temperature,
                             &mut out
                         ))
                     })
