@@ -1,8 +1,10 @@
 //! Integration tests of the fluid core: determinism across thread counts, loud failure on a
-//! non-finite state, conservation, the sign of the delta-SPH term, and wall impermeability.
+//! non-finite state, conservation, the sign of the delta-SPH term, and wall impermeability; and
+//! determinism with the surface terms on.
 
 use meltsph::geometry::{lattice_block, tank_walls};
 use meltsph::physics::{DensityDiffusion, TensileCorrection, Viscosity, Xsph};
+use meltsph::surface::{CurvatureScheme, GradientScheme, Marangoni, SigmaModel, SurfacePhysics};
 use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, SimulationError, Vec2, observe};
 
 /// A small dam break: a column 0.1 x 0.2 m in a closed tank 0.4 x 0.4 m, dx = 5 mm.
@@ -232,4 +234,59 @@ fn uniform_fluid_at_rest_has_no_interior_rates() {
         assert_eq!(r.acc, Vec2::zeros());
         assert_eq!(r.drho, 0.0);
     }
+}
+
+/// A square droplet (2500 particles, enough for the parallel loops to split) with every surface
+/// term the pipeline chains: geometric-fit curvature with the band delta, and the Marangoni
+/// force of a linear temperature (interpolation gradient).
+fn heated_droplet() -> (Particles, Physics) {
+    let (dx, side) = (0.2e-3, 10e-3);
+    let mut p = Particles::new();
+    for x in lattice_block(Vec2::zeros(), Vec2::new(side, side), dx) {
+        p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
+    }
+    p.enable_temperature(300.0);
+    let temperature: Vec<f64> = p.pos.iter().map(|x| 300.0 + 2e4 * x.x).collect();
+    p.temperature = Some(temperature);
+    let mut ph = Physics::new(dx, 1000.0, 2.0);
+    ph.viscosity = Some(Viscosity::Constant { mu: 0.1 });
+    ph.density_diffusion = Some(DensityDiffusion::molteni_colagrossi(0.1));
+    let mut surface = SurfacePhysics::tension(0.05, CurvatureScheme::GeometricFit);
+    surface.sigma = SigmaModel {
+        sigma: 0.05,
+        dsigma_dt: -1e-4,
+        t_ref: 300.0,
+    };
+    surface.marangoni = Some(Marangoni::new(GradientScheme::Interpolation));
+    ph.surface = Some(surface);
+    (p, ph)
+}
+
+#[test]
+fn surface_physics_is_bitwise_identical_on_one_and_two_threads() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let (p, ph) = heated_droplet();
+            let mut sim = Simulation::new(p, ph).unwrap();
+            for _ in 0..150 {
+                sim.step().unwrap();
+            }
+            sim.particles().clone()
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.id, b.id);
+    for i in 0..a.len() {
+        assert_eq!(a.pos[i].x.to_bits(), b.pos[i].x.to_bits(), "x of {i}");
+        assert_eq!(a.pos[i].y.to_bits(), b.pos[i].y.to_bits(), "y of {i}");
+        assert_eq!(a.vel[i].x.to_bits(), b.vel[i].x.to_bits(), "u of {i}");
+        assert_eq!(a.vel[i].y.to_bits(), b.vel[i].y.to_bits(), "v of {i}");
+        assert_eq!(a.rho[i].to_bits(), b.rho[i].to_bits(), "rho of {i}");
+    }
+    // The corners have started to round off.
+    assert!(observe::max_speed(&a) > 1e-3, "{}", observe::max_speed(&a));
 }
