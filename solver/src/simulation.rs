@@ -427,9 +427,10 @@ impl Simulation {
             (Some(sp), Some(state)) => {
                 self.body_acc.fill(Vec2::zeros());
                 with_kernel!(self.kernel, |k| {
-                    state.evaluate(
+                    state.evaluate_packed(
                         &k,
                         &self.particles,
+                        &self.points,
                         &self.neighbours,
                         sp,
                         &mut self.body_acc,

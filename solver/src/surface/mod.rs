@@ -27,6 +27,7 @@ pub mod tension;
 use serde::{Deserialize, Serialize};
 
 use crate::Vec2;
+use crate::fluid::FluidPoint;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::Particles;
@@ -194,6 +195,31 @@ impl SurfaceState {
         detection: Option<&DetectionSettings>,
     ) {
         moments::moments(kernel, p, neighbours, &mut self.moments);
+        self.classify(kernel, p, neighbours, detection);
+    }
+
+    /// [`analyse`](Self::analyse) with pass 1 read from the packed records of
+    /// [`crate::fluid::pack`] (the simulation's step has them).
+    pub fn analyse_packed<K: SphKernel>(
+        &mut self,
+        kernel: &K,
+        p: &Particles,
+        points: &[FluidPoint],
+        neighbours: &NeighbourList,
+        detection: Option<&DetectionSettings>,
+    ) {
+        moments::moments_of_points(kernel, points, neighbours, &mut self.moments);
+        self.classify(kernel, p, neighbours, detection);
+    }
+
+    /// Normals and the surface set from the moments.
+    fn classify<K: SphKernel>(
+        &mut self,
+        kernel: &K,
+        p: &Particles,
+        neighbours: &NeighbourList,
+        detection: Option<&DetectionSettings>,
+    ) {
         curvature::unit_normals(&self.moments, NORMAL_FLOOR_H / kernel.h(), &mut self.normal);
         match detection {
             Some(d) => detection::detect(kernel, p, neighbours, &self.moments, d, &mut self.class),
@@ -230,6 +256,35 @@ impl SurfaceState {
     ) {
         let detection = physics.needs_detection().then_some(&physics.detection);
         self.analyse(kernel, p, neighbours, detection);
+        self.apply(kernel, p, neighbours, physics, acc);
+    }
+
+    /// [`evaluate`](Self::evaluate) with pass 1 read from the packed records of
+    /// [`crate::fluid::pack`] of the same state.
+    pub fn evaluate_packed<K: SphKernel>(
+        &mut self,
+        kernel: &K,
+        p: &Particles,
+        points: &[FluidPoint],
+        neighbours: &NeighbourList,
+        physics: &SurfacePhysics,
+        acc: &mut [Vec2],
+    ) {
+        let detection = physics.needs_detection().then_some(&physics.detection);
+        self.analyse_packed(kernel, p, points, neighbours, detection);
+        self.apply(kernel, p, neighbours, physics, acc);
+    }
+
+    /// The schemes after the analysis: curvature and tension, the temperature gradient and the
+    /// Marangoni force, the recoil pressure.
+    fn apply<K: SphKernel>(
+        &mut self,
+        kernel: &K,
+        p: &Particles,
+        neighbours: &NeighbourList,
+        physics: &SurfacePhysics,
+        acc: &mut [Vec2],
+    ) {
         if let Some(t) = &physics.tension {
             let mut out = std::mem::take(&mut self.curvature);
             curvature::curvature(

@@ -10,9 +10,10 @@
 
 use rayon::prelude::*;
 
+use crate::fluid::{self, FluidPoint};
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
-use crate::particles::{Kind, Particles};
+use crate::particles::Particles;
 use crate::{Mat2, Vec2};
 
 /// The kernel sums of one particle.
@@ -86,30 +87,45 @@ pub fn moments<K: SphKernel>(
     neighbours: &NeighbourList,
     out: &mut Vec<Moments>,
 ) {
-    out.resize(p.len(), Moments::default());
+    let mut points = Vec::new();
+    fluid::pack(p, &mut points);
+    moments_of_points(kernel, &points, neighbours, out);
+}
+
+/// [`moments`] from the packed pair records of [`fluid::pack`] (what a step has already built):
+/// one record per neighbour, and the volume V_j = m_j / rho_j computed once per particle
+/// instead of once per pair. The same sums, bitwise.
+pub fn moments_of_points<K: SphKernel>(
+    kernel: &K,
+    points: &[FluidPoint],
+    neighbours: &NeighbourList,
+    out: &mut Vec<Moments>,
+) {
+    out.resize(points.len(), Moments::default());
     let support2 = kernel.support() * kernel.support();
     let w0 = kernel.w(0.0);
     out.par_iter_mut()
+        .zip(points.par_iter())
         .enumerate()
         .with_min_len(512)
-        .for_each(|(i, o)| {
-            if p.kind[i] != Kind::Fluid {
+        .for_each(|(i, (o, pi))| {
+            if pi.fluid == 0.0 {
                 *o = Moments::default();
                 return;
             }
-            let ri = p.pos[i];
+            let ri = pi.pos;
             let mut a = Mat2::zeros();
             let mut grad_c = Vec2::zeros();
-            let mut gamma = p.mass[i] / p.rho[i] * w0;
+            let mut gamma = pi.vol * w0;
             for &j in neighbours.of(i) {
-                let j = j as usize;
-                let rij = ri - p.pos[j];
+                let pj = &points[j as usize];
+                let rij = ri - pj.pos;
                 let r2 = rij.norm_squared();
                 if r2 >= support2 || r2 == 0.0 {
                     continue;
                 }
                 let (w, f) = kernel.w_and_factor(r2.sqrt());
-                let vj = p.mass[j] / p.rho[j];
+                let vj = pj.vol;
                 let g = rij * f;
                 grad_c += g * vj;
                 gamma += w * vj;
