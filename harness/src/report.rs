@@ -400,11 +400,12 @@ impl Citation {
                 }
                 if let Some(item) = l.strip_prefix("- ") {
                     c.items.push(item.trim().to_string());
-                } else if l.starts_with("  ") && !l.trim().is_empty() {
-                    if let Some(last) = c.items.last_mut() {
-                        last.push(' ');
-                        last.push_str(l.trim());
-                    }
+                } else if l.starts_with("  ")
+                    && !l.trim().is_empty()
+                    && let Some(last) = c.items.last_mut()
+                {
+                    last.push(' ');
+                    last.push_str(l.trim());
                 }
             }
         }

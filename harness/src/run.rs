@@ -261,20 +261,20 @@ pub fn write_summary(
 ) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     for case in registry {
-        if let Some(r) = results.iter().find(|r| r.id == case.id()) {
-            if r.error.is_some() {
-                rows.push(MetricRow {
-                    case: case.id().into(),
-                    variant: String::new(),
-                    metric: "completed".into(),
-                    value: 0.0,
-                    unit: "1".into(),
-                    reference: Some(1.0),
-                    threshold: Some(0.0),
-                    pass: Some(Verdict::Fail),
-                });
-                continue;
-            }
+        if let Some(r) = results.iter().find(|r| r.id == case.id())
+            && r.error.is_some()
+        {
+            rows.push(MetricRow {
+                case: case.id().into(),
+                variant: String::new(),
+                metric: "completed".into(),
+                value: 0.0,
+                unit: "1".into(),
+                reference: Some(1.0),
+                threshold: Some(0.0),
+                pass: Some(Verdict::Fail),
+            });
+            continue;
         }
         let path = out.join(case.id()).join("metrics.csv");
         if path.exists() {

@@ -345,7 +345,7 @@ impl VtkWriter {
     /// Whether a snapshot is due after `step` steps of `variant` (every `every` steps, once
     /// per step).
     pub fn due(&self, variant: &str, step: u64) -> bool {
-        step % self.options.every == 0
+        step.is_multiple_of(self.options.every)
             && self.series.get(variant).and_then(|s| s.last_step) != Some(step)
     }
 

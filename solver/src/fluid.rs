@@ -25,11 +25,12 @@
 
 use rayon::prelude::*;
 
-use crate::Vec2;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};
 use crate::physics::{DiffusionForm, Physics};
+use crate::surface::Moments;
+use crate::{Mat2, Vec2};
 
 /// Number of space dimensions n_D.
 pub const DIM: f64 = 2.0;
@@ -157,10 +158,47 @@ pub fn fluid_rates<K: SphKernel>(
     body_acc: Option<&[Vec2]>,
     out: &mut [Rates],
 ) {
-    // Turns the run-time switches into const generics, one bool at a time.
+    dispatch::<K, false>(kernel, terms, points, neighbours, body_acc, out, &mut []);
+}
+
+/// [`fluid_rates`] (without a body force) and, in the same neighbour loop, the kernel sums of
+/// the surface pipeline's pass 1 ([`crate::surface::moments`], bitwise the same values): one
+/// traversal of the pairs, one distance and one kernel evaluation per pair instead of two.
+/// The caller adds the surface forces to the rates once the pipeline has them.
+pub fn fluid_rates_and_moments<K: SphKernel>(
+    kernel: &K,
+    terms: &FluidTerms,
+    points: &[FluidPoint],
+    neighbours: &NeighbourList,
+    out: &mut [Rates],
+    moments: &mut Vec<Moments>,
+) {
+    moments.resize(points.len(), Moments::default());
+    dispatch::<K, true>(kernel, terms, points, neighbours, None, out, moments);
+}
+
+/// Turns the run-time switches into const generics, one bool at a time.
+fn dispatch<K: SphKernel, const MOM: bool>(
+    kernel: &K,
+    terms: &FluidTerms,
+    points: &[FluidPoint],
+    neighbours: &NeighbourList,
+    body_acc: Option<&[Vec2]>,
+    out: &mut [Rates],
+    moments: &mut [Moments],
+) {
+    let pass = Pass {
+        kernel,
+        terms,
+        points,
+        neighbours,
+        body_acc,
+        support2: kernel.support() * kernel.support(),
+        w0: kernel.w(0.0),
+    };
     macro_rules! dispatch {
         ([$($done:literal),*]) => {
-            rates_pass::<K, $($done),*>(kernel, terms, points, neighbours, body_acc, out)
+            rates_pass::<K, $($done,)* MOM>(&pass, out, moments)
         };
         ([$($done:literal),*] $flag:expr $(, $rest:expr)*) => {
             if $flag {
@@ -185,6 +223,146 @@ fn tensile_r(p: f64, rho: f64, eps: f64) -> f64 {
     if p < 0.0 { -eps * p / (rho * rho) } else { 0.0 }
 }
 
+/// What the pair loop of one particle reads.
+struct Pass<'a, K> {
+    kernel: &'a K,
+    terms: &'a FluidTerms,
+    points: &'a [FluidPoint],
+    neighbours: &'a NeighbourList,
+    body_acc: Option<&'a [Vec2]>,
+    support2: f64,
+    w0: f64,
+}
+
+impl<K: SphKernel> Pass<'_, K> {
+    /// The rates of particle i and, with `MOM`, its surface moments (else the default).
+    #[inline(always)]
+    fn particle<
+        const VISC: bool,
+        const ART: bool,
+        const DELTA: bool,
+        const TENSILE: bool,
+        const XSPH: bool,
+        const MOM: bool,
+    >(
+        &self,
+        i: usize,
+        pi: &FluidPoint,
+    ) -> (Rates, Moments) {
+        let Self {
+            kernel,
+            terms,
+            points,
+            neighbours,
+            body_acc,
+            support2,
+            w0,
+        } = *self;
+        let mu_c = terms.viscosity.unwrap_or(0.0);
+        let dif_c = terms.diffusion.unwrap_or(0.0);
+        let art_c = terms.artificial_viscosity.unwrap_or(0.0);
+        let xsph_eps = terms.xsph.unwrap_or(0.0);
+        let (t_eps, t_n, t_inv_wdx) = terms.tensile.unwrap_or((0.0, 4, 1.0));
+        let eta2 = terms.eta2;
+        let hydro = terms.hydrostatic_density;
+        if pi.fluid == 0.0 {
+            return (Rates::default(), Moments::default());
+        }
+        // Pass 1 of the surface pipeline (Eqs. 9, 12, 15), when asked for.
+        let mut m_a = Mat2::zeros();
+        let mut m_grad_c = Vec2::zeros();
+        let mut m_gamma = pi.vol * w0;
+        let ti = if TENSILE {
+            tensile_r(pi.p, pi.rho, t_eps)
+        } else {
+            0.0
+        };
+        let mut div = 0.0;
+        let mut dif = 0.0;
+        let mut fp = Vec2::zeros();
+        let mut fv = Vec2::zeros();
+        let mut xs = Vec2::zeros();
+        for &j in neighbours.of(i) {
+            let pj = &points[j as usize];
+            let rij = pi.pos - pj.pos;
+            let r2 = rij.norm_squared();
+            if r2 >= support2 {
+                continue;
+            }
+            let r = r2.sqrt();
+            // gradW_ij = F(r) r_ij with F = (dW/dr) / r.
+            let (w, f) = if XSPH || TENSILE {
+                kernel.w_and_factor(r)
+            } else {
+                (0.0, kernel.grad_factor(r))
+            };
+            let g = rij * f;
+            let vj = pj.vol;
+            if MOM && r2 != 0.0 {
+                // As in `surface::moments` (coincident particles left out).
+                let (wm, fm) = kernel.w_and_factor(r);
+                let gm = rij * fm;
+                m_grad_c += gm * vj;
+                m_gamma += wm * vj;
+                // gradW_ij (x) (r_j - r_i) = -gradW_ij (x) r_ij
+                m_a -= gm * rij.transpose() * vj;
+            }
+            let uij = pi.vel - pj.vel;
+            div += uij.dot(&g) * vj;
+            if DELTA {
+                // Y_ij . gradW = 2 (rho_i - rho_j) (r_ij . r_ij) F / r^2 = 2 (rho_i - rho_j) F,
+                // less the hydrostatic difference rho0 g . r_ij / c0^2 in the hydrostatic form.
+                let drho = pi.rho - pj.rho - hydro.dot(&rij);
+                dif += 2.0 * drho * f * vj;
+            }
+            let mut coef = (pi.p + pj.p) * vj;
+            if TENSILE {
+                let rr = if pi.p > 0.0 && pj.p > 0.0 {
+                    0.01 * (pi.p / (pi.rho * pi.rho) + pj.p / (pj.rho * pj.rho))
+                } else {
+                    ti + tensile_r(pj.p, pj.rho, t_eps)
+                };
+                let fw = w * t_inv_wdx;
+                coef += pi.rho * vj * pj.rho * rr * fw.powi(t_n);
+            }
+            if ART {
+                let ur = uij.dot(&rij);
+                if ur < 0.0 {
+                    // Monaghan (1992): Pi_ij = -alpha c0 h u_ij.r_ij / (rho_bar (r^2 + eta^2)).
+                    let pi_ij = -art_c * ur / (0.5 * (pi.rho + pj.rho) * (r2 + eta2));
+                    coef += pi.rho * vj * pj.rho * pi_ij;
+                }
+            }
+            fp -= g * coef;
+            if VISC {
+                let uvij = pi.visc_vel - pj.visc_vel;
+                fv += g * (uvij.dot(&rij) / (r2 + eta2) * vj);
+            }
+            if XSPH {
+                // m_j / rho_bar_ij with m_j = V_j rho_j; walls are left out (fluid = 0).
+                xs += (pj.vel - pi.vel) * (pj.fluid * vj * pj.rho * w / (0.5 * (pi.rho + pj.rho)));
+            }
+        }
+        let inv_rho = 1.0 / pi.rho;
+        let mut acc = (fp + fv * mu_c) * inv_rho + terms.gravity;
+        if let Some(b) = body_acc {
+            acc += b[i];
+        }
+        let rates = Rates {
+            acc,
+            drho: pi.rho * div + dif_c * dif,
+            xsph: xs * xsph_eps,
+        };
+        let m = Moments {
+            a: m_a,
+            grad_c: m_grad_c,
+            gamma: m_gamma,
+        };
+        (rates, m)
+    }
+}
+
+/// The parallel loop over the particles: each writes its own rates (and moments) once.
 fn rates_pass<
     K: SphKernel,
     const VISC: bool,
@@ -192,103 +370,26 @@ fn rates_pass<
     const DELTA: bool,
     const TENSILE: bool,
     const XSPH: bool,
+    const MOM: bool,
 >(
-    kernel: &K,
-    terms: &FluidTerms,
-    points: &[FluidPoint],
-    neighbours: &NeighbourList,
-    body_acc: Option<&[Vec2]>,
+    pass: &Pass<'_, K>,
     out: &mut [Rates],
+    moments: &mut [Moments],
 ) {
-    let support2 = kernel.support() * kernel.support();
-    let mu_c = terms.viscosity.unwrap_or(0.0);
-    let dif_c = terms.diffusion.unwrap_or(0.0);
-    let art_c = terms.artificial_viscosity.unwrap_or(0.0);
-    let xsph_eps = terms.xsph.unwrap_or(0.0);
-    let (t_eps, t_n, t_inv_wdx) = terms.tensile.unwrap_or((0.0, 4, 1.0));
-    let eta2 = terms.eta2;
-    let hydro = terms.hydrostatic_density;
-    out.par_iter_mut()
-        .zip(points.par_iter())
-        .enumerate()
-        .with_min_len(512)
-        .for_each(|(i, (o, pi))| {
-            if pi.fluid == 0.0 {
-                *o = Rates::default();
-                return;
-            }
-            let ti = if TENSILE {
-                tensile_r(pi.p, pi.rho, t_eps)
-            } else {
-                0.0
-            };
-            let mut div = 0.0;
-            let mut dif = 0.0;
-            let mut fp = Vec2::zeros();
-            let mut fv = Vec2::zeros();
-            let mut xs = Vec2::zeros();
-            for &j in neighbours.of(i) {
-                let pj = &points[j as usize];
-                let rij = pi.pos - pj.pos;
-                let r2 = rij.norm_squared();
-                if r2 >= support2 {
-                    continue;
-                }
-                let r = r2.sqrt();
-                // gradW_ij = F(r) r_ij with F = (dW/dr) / r.
-                let (w, f) = if XSPH || TENSILE {
-                    kernel.w_and_factor(r)
-                } else {
-                    (0.0, kernel.grad_factor(r))
-                };
-                let g = rij * f;
-                let vj = pj.vol;
-                let uij = pi.vel - pj.vel;
-                div += uij.dot(&g) * vj;
-                if DELTA {
-                    // Y_ij . gradW = 2 (rho_i - rho_j) (r_ij . r_ij) F / r^2 = 2 (rho_i - rho_j) F,
-                    // less the hydrostatic difference rho0 g . r_ij / c0^2 in the hydrostatic form.
-                    let drho = pi.rho - pj.rho - hydro.dot(&rij);
-                    dif += 2.0 * drho * f * vj;
-                }
-                let mut coef = (pi.p + pj.p) * vj;
-                if TENSILE {
-                    let rr = if pi.p > 0.0 && pj.p > 0.0 {
-                        0.01 * (pi.p / (pi.rho * pi.rho) + pj.p / (pj.rho * pj.rho))
-                    } else {
-                        ti + tensile_r(pj.p, pj.rho, t_eps)
-                    };
-                    let fw = w * t_inv_wdx;
-                    coef += pi.rho * vj * pj.rho * rr * fw.powi(t_n);
-                }
-                if ART {
-                    let ur = uij.dot(&rij);
-                    if ur < 0.0 {
-                        // Monaghan (1992): Pi_ij = -alpha c0 h u_ij.r_ij / (rho_bar (r^2 + eta^2)).
-                        let pi_ij = -art_c * ur / (0.5 * (pi.rho + pj.rho) * (r2 + eta2));
-                        coef += pi.rho * vj * pj.rho * pi_ij;
-                    }
-                }
-                fp -= g * coef;
-                if VISC {
-                    let uvij = pi.visc_vel - pj.visc_vel;
-                    fv += g * (uvij.dot(&rij) / (r2 + eta2) * vj);
-                }
-                if XSPH {
-                    // m_j / rho_bar_ij with m_j = V_j rho_j; walls are left out (fluid = 0).
-                    xs += (pj.vel - pi.vel)
-                        * (pj.fluid * vj * pj.rho * w / (0.5 * (pi.rho + pj.rho)));
-                }
-            }
-            let inv_rho = 1.0 / pi.rho;
-            let mut acc = (fp + fv * mu_c) * inv_rho + terms.gravity;
-            if let Some(b) = body_acc {
-                acc += b[i];
-            }
-            *o = Rates {
-                acc,
-                drho: pi.rho * div + dif_c * dif,
-                xsph: xs * xsph_eps,
-            };
-        });
+    let particle =
+        |i: usize, pi: &FluidPoint| pass.particle::<VISC, ART, DELTA, TENSILE, XSPH, MOM>(i, pi);
+    if MOM {
+        out.par_iter_mut()
+            .zip(moments.par_iter_mut())
+            .zip(pass.points.par_iter())
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(i, ((o, m), pi))| (*o, *m) = particle(i, pi));
+    } else {
+        out.par_iter_mut()
+            .zip(pass.points.par_iter())
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(i, (o, pi))| *o = particle(i, pi).0);
+    }
 }

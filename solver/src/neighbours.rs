@@ -373,10 +373,10 @@ mod tests {
             seen[i as usize] = true;
             let c = grid.cell_of[i as usize];
             assert!(c >= last_cell);
-            if c == last_cell {
-                if let Some(l) = last_idx {
-                    assert!(i > l);
-                }
+            if c == last_cell
+                && let Some(l) = last_idx
+            {
+                assert!(i > l);
             }
             last_cell = c;
             last_idx = Some(i);

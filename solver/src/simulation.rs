@@ -61,9 +61,10 @@ pub struct PhaseTimes {
     pub neighbours: Duration,
     /// Wall extrapolation and packing of the neighbour records.
     pub walls: Duration,
-    /// The surface pipeline (moments, detection, curvature, forces).
+    /// The surface pipeline after its pass 1 (normals, detection, curvature, gradients, forces).
     pub surface: Duration,
-    /// The fused fluid pair loop.
+    /// The fused fluid pair loop, with pass 1 of the surface pipeline (the moments) when the
+    /// scene has surface physics.
     pub fluid: Duration,
     /// Predictor, corrector and step end.
     pub integrate: Duration,
@@ -323,20 +324,19 @@ impl Simulation {
                 quantity,
             });
         }
-        if let Some(limit) = self.physics.density_error_limit {
-            if let Some((index, value)) = monitor::max_density_error(p, self.physics.rho0) {
-                if value > limit {
-                    return Err(SimulationError::DensityError {
-                        step: self.counters.steps,
-                        time: self.time,
-                        index,
-                        id: p.id[index],
-                        position: p.pos[index],
-                        value,
-                        limit,
-                    });
-                }
-            }
+        if let Some(limit) = self.physics.density_error_limit
+            && let Some((index, value)) = monitor::max_density_error(p, self.physics.rho0)
+            && value > limit
+        {
+            return Err(SimulationError::DensityError {
+                step: self.counters.steps,
+                time: self.time,
+                index,
+                id: p.id[index],
+                position: p.pos[index],
+                value,
+                limit,
+            });
         }
         Ok(())
     }
@@ -370,7 +370,7 @@ impl Simulation {
     fn rebuild_neighbours(&mut self, may_reorder: bool) {
         let radius = self.kernel.support() + self.skin();
         let every = self.physics.neighbours.reorder_every as u64;
-        if may_reorder && every > 0 && self.counters.rebuilds % every == 0 {
+        if may_reorder && every > 0 && self.counters.rebuilds.is_multiple_of(every) {
             self.search
                 .build(&self.particles.pos, radius, &mut self.neighbours);
             let order = self.search.grid().order().to_vec();
@@ -422,38 +422,62 @@ impl Simulation {
             }
         }
         self.phases.walls += t.elapsed();
-        let t = Instant::now();
-        let body = match (&physics.surface, &mut self.surface) {
+        let terms = self.terms;
+        match (&physics.surface, &mut self.surface) {
             (Some(sp), Some(state)) => {
+                // The fluid pass also sums pass 1 of the surface pipeline; the surface forces
+                // are added to the rates after the pipeline (the same additions in the same
+                // order as a body force inside the pass).
+                let t = Instant::now();
+                with_kernel!(self.kernel, |k| {
+                    fluid::fluid_rates_and_moments(
+                        &k,
+                        &terms,
+                        &self.points,
+                        &self.neighbours,
+                        &mut self.rates,
+                        &mut state.moments,
+                    );
+                });
+                self.phases.fluid += t.elapsed();
+                let t = Instant::now();
                 self.body_acc.fill(Vec2::zeros());
                 with_kernel!(self.kernel, |k| {
-                    state.evaluate_packed(
+                    state.evaluate_from_moments(
                         &k,
                         &self.particles,
-                        &self.points,
                         &self.neighbours,
                         sp,
                         &mut self.body_acc,
                     )
                 });
-                Some(self.body_acc.as_slice())
+                self.rates
+                    .par_iter_mut()
+                    .zip(self.body_acc.par_iter())
+                    .zip(self.particles.kind.par_iter())
+                    .with_min_len(4096)
+                    .for_each(|((r, b), k)| {
+                        if *k == Kind::Fluid {
+                            r.acc += *b;
+                        }
+                    });
+                self.phases.surface += t.elapsed();
             }
-            _ => None,
-        };
-        self.phases.surface += t.elapsed();
-        let t = Instant::now();
-        let terms = self.terms;
-        with_kernel!(self.kernel, |k| {
-            fluid::fluid_rates(
-                &k,
-                &terms,
-                &self.points,
-                &self.neighbours,
-                body,
-                &mut self.rates,
-            );
-        });
-        self.phases.fluid += t.elapsed();
+            _ => {
+                let t = Instant::now();
+                with_kernel!(self.kernel, |k| {
+                    fluid::fluid_rates(
+                        &k,
+                        &terms,
+                        &self.points,
+                        &self.neighbours,
+                        None,
+                        &mut self.rates,
+                    );
+                });
+                self.phases.fluid += t.elapsed();
+            }
+        }
     }
 
     /// q = q^n + dt/2 rate; positions move with the (corrected) velocity plus XSPH.

@@ -290,3 +290,72 @@ fn surface_physics_is_bitwise_identical_on_one_and_two_threads() {
     // The corners have started to round off.
     assert!(observe::max_speed(&a) > 1e-3, "{}", observe::max_speed(&a));
 }
+
+/// The fused pass gives the rates of `fluid_rates` and the moments of `surface::moments`,
+/// bitwise, with both kernels and with every optional fluid term on.
+#[test]
+fn fused_fluid_and_moments_pass_equals_the_separate_passes() {
+    use meltsph::fluid::{FluidTerms, Rates, fluid_rates, fluid_rates_and_moments, pack};
+    use meltsph::neighbours::{CellList, NeighbourList};
+    use meltsph::physics::ArtificialViscosity;
+    use meltsph::surface::moments::moments;
+    use meltsph::{Kernel, with_kernel};
+    for kind in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
+        let (mut p, mut ph) = heated_droplet();
+        ph.kernel = kind;
+        ph.xsph = Some(Xsph { eps: 0.3 });
+        ph.tensile_correction = Some(TensileCorrection::default());
+        ph.artificial_viscosity = Some(ArtificialViscosity { alpha: 0.1 });
+        // A disordered, moving state (jitter 0.3 dx) with negative pressures.
+        for i in 0..p.len() {
+            let s = (i as f64 * 0.618_034).fract() - 0.5;
+            let c = (i as f64 * 0.414_214).fract() - 0.5;
+            p.pos[i] += Vec2::new(s, c) * (0.3 * ph.dx);
+            p.vel[i] = Vec2::new(c, -s) * 0.01;
+            p.rho[i] = 1000.0 * (1.0 + 0.01 * s);
+            p.pressure[i] = ph.c0 * ph.c0 * (p.rho[i] - ph.rho0);
+        }
+        let kernel = Kernel::new(ph.kernel, ph.h());
+        let terms = FluidTerms::new(&ph, kernel.w(ph.dx));
+        let mut list = NeighbourList::default();
+        CellList::new().build(&p.pos, 1.1 * kernel.support(), &mut list);
+        let mut points = Vec::new();
+        pack(&p, &mut points);
+        let (mut r1, mut r2) = (
+            vec![Rates::default(); p.len()],
+            vec![Rates::default(); p.len()],
+        );
+        let (mut m1, mut m2) = (Vec::new(), Vec::new());
+        with_kernel!(kernel, |k| {
+            fluid_rates(&k, &terms, &points, &list, None, &mut r1);
+            moments(&k, &p, &list, &mut m1);
+            fluid_rates_and_moments(&k, &terms, &points, &list, &mut r2, &mut m2);
+        });
+        assert_eq!(m1.len(), m2.len());
+        for i in 0..p.len() {
+            let bits = |v: Vec2| (v.x.to_bits(), v.y.to_bits());
+            assert_eq!(bits(r1[i].acc), bits(r2[i].acc), "{kind:?} acc of {i}");
+            assert_eq!(
+                r1[i].drho.to_bits(),
+                r2[i].drho.to_bits(),
+                "{kind:?} drho of {i}"
+            );
+            assert_eq!(bits(r1[i].xsph), bits(r2[i].xsph), "{kind:?} xsph of {i}");
+            assert_eq!(
+                m1[i].gamma.to_bits(),
+                m2[i].gamma.to_bits(),
+                "{kind:?} gamma of {i}"
+            );
+            assert_eq!(
+                bits(m1[i].grad_c),
+                bits(m2[i].grad_c),
+                "{kind:?} grad c of {i}"
+            );
+            for (a, b) in m1[i].a.iter().zip(m2[i].a.iter()) {
+                assert_eq!(a.to_bits(), b.to_bits(), "{kind:?} A of {i}");
+            }
+        }
+        // The scene has a surface: the sums are not trivially the full-support values.
+        assert!(m1.iter().any(|m| m.grad_c.norm() > 0.2 / ph.h()));
+    }
+}

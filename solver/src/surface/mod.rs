@@ -27,7 +27,6 @@ pub mod tension;
 use serde::{Deserialize, Serialize};
 
 use crate::Vec2;
-use crate::fluid::FluidPoint;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::Particles;
@@ -198,20 +197,6 @@ impl SurfaceState {
         self.classify(kernel, p, neighbours, detection);
     }
 
-    /// [`analyse`](Self::analyse) with pass 1 read from the packed records of
-    /// [`crate::fluid::pack`] (the simulation's step has them).
-    pub fn analyse_packed<K: SphKernel>(
-        &mut self,
-        kernel: &K,
-        p: &Particles,
-        points: &[FluidPoint],
-        neighbours: &NeighbourList,
-        detection: Option<&DetectionSettings>,
-    ) {
-        moments::moments_of_points(kernel, points, neighbours, &mut self.moments);
-        self.classify(kernel, p, neighbours, detection);
-    }
-
     /// Normals and the surface set from the moments.
     fn classify<K: SphKernel>(
         &mut self,
@@ -259,19 +244,20 @@ impl SurfaceState {
         self.apply(kernel, p, neighbours, physics, acc);
     }
 
-    /// [`evaluate`](Self::evaluate) with pass 1 read from the packed records of
-    /// [`crate::fluid::pack`] of the same state.
-    pub fn evaluate_packed<K: SphKernel>(
+    /// [`evaluate`](Self::evaluate) when `self.moments` already holds pass 1 for `p` (the
+    /// simulation computes it inside the fluid pass, see
+    /// [`crate::fluid::fluid_rates_and_moments`]).
+    pub fn evaluate_from_moments<K: SphKernel>(
         &mut self,
         kernel: &K,
         p: &Particles,
-        points: &[FluidPoint],
         neighbours: &NeighbourList,
         physics: &SurfacePhysics,
         acc: &mut [Vec2],
     ) {
+        assert_eq!(self.moments.len(), p.len(), "pass 1 of these particles");
         let detection = physics.needs_detection().then_some(&physics.detection);
-        self.analyse_packed(kernel, p, points, neighbours, detection);
+        self.classify(kernel, p, neighbours, detection);
         self.apply(kernel, p, neighbours, physics, acc);
     }
 

@@ -7,6 +7,9 @@
 //! - Eq. (15): the first-moment matrix A_i = sum_j V_j gradW_ij (x) (r_j - r_i), whose inverse
 //!   is the kernel-gradient-correction matrix L_i (symmetric for a radial kernel);
 //! - Eq. (20): the position divergence div r_i = trace(A_i).
+//!
+//! A simulation step does not call this pass: the fluid pass sums the same terms in its own
+//! neighbour loop ([`crate::fluid::fluid_rates_and_moments`], bitwise the same values).
 
 use rayon::prelude::*;
 
