@@ -30,7 +30,7 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 
-use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, TimeSeries};
+use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
@@ -209,6 +209,7 @@ fn run(p: &CircleCurvatureParams, ctx: &mut RunContext) -> Result<CaseOutput, Ca
     let mut shapes = vec![Shape::Lattice, Shape::Jittered, Shape::ExactRing];
     shapes.extend(p.noise.iter().map(|&a| Shape::NoisyRing(a)));
     let mut metrics = Vec::new();
+    let mut runs = Vec::new();
     let mut evals: Vec<Evaluation> = Vec::new();
     let r = p.radius;
     let mut m: Vec<Moments> = Vec::new();
@@ -227,6 +228,7 @@ fn run(p: &CircleCurvatureParams, ctx: &mut RunContext) -> Result<CaseOutput, Ca
             let mut rng = Rng(p.seed ^ ((s_idx as u64) << 32) ^ ((k as u64) << 16));
             let pts = build(shape, r, dx, p.jitter, &mut rng);
             let sp = particles(&pts, dx);
+            let t_config = Instant::now();
             let kernel = CubicSpline::new(p.h_over_dx * dx);
             cells.build(
                 &sp.pos,
@@ -255,7 +257,6 @@ fn run(p: &CircleCurvatureParams, ctx: &mut RunContext) -> Result<CaseOutput, Ca
                 .filter(|&i| class[i] == SurfaceClass::Surface)
                 .collect();
             let base = format!("{shape_name}/R_over_dx={n}");
-            metrics.push(MetricRow::info(&base, "particles", sp.len() as f64, "1"));
             metrics.push(MetricRow::info(
                 &base,
                 "surface_particles",
@@ -409,6 +410,14 @@ fn run(p: &CircleCurvatureParams, ctx: &mut RunContext) -> Result<CaseOutput, Ca
                     "1",
                 ));
             }
+            // A static evaluation: no steps; the wall time covers the analysis and every
+            // scheme's repeats on this configuration.
+            runs.push(RunStats {
+                variant: base,
+                particles: sp.len(),
+                steps: 0,
+                wall_time: t_config.elapsed(),
+            });
             done += 1.0;
             ctx.progress.update(done, 0);
         }
@@ -418,7 +427,7 @@ fn run(p: &CircleCurvatureParams, ctx: &mut RunContext) -> Result<CaseOutput, Ca
     Ok(CaseOutput {
         metrics,
         timeseries: TimeSeries::new(&[]),
-        runs: Vec::new(),
+        runs,
         plots,
         ..Default::default()
     })
