@@ -159,13 +159,13 @@ pub fn points(
 }
 
 /// The observed order of convergence of (x, error) points: the least-squares slope of
-/// ln(error) against ln(x) over the points with both positive (None with fewer than two
-/// distinct x).
+/// ln|error| against ln(x) over the points with x > 0 and a non-zero error (a signed error
+/// metric converges in magnitude; None with fewer than two distinct x).
 pub fn observed_order(pts: &[(f64, f64)]) -> Option<f64> {
     let logs: Vec<(f64, f64)> = pts
         .iter()
-        .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
-        .map(|p| (p.0.ln(), p.1.ln()))
+        .filter(|p| p.0 > 0.0 && p.1 != 0.0 && p.0.is_finite() && p.1.is_finite())
+        .map(|p| (p.0.ln(), p.1.abs().ln()))
         .collect();
     let n = logs.len() as f64;
     if logs.len() < 2 {
@@ -252,78 +252,136 @@ pub fn read_points(path: &Path) -> anyhow::Result<Vec<Point>> {
         .collect()
 }
 
-/// The two plots of one case (file names relative to the convergence directory).
+/// The plot groups of a case: the part of the line names after the first `/` (the shape of
+/// circle-curvature's `SCHEME/SHAPE` lines), in first-seen order; one unnamed group when the
+/// lines have no `/`. A group gets its own pair of plots, so that a reader sees one line per
+/// scheme.
+fn groups(points: &[Point]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for p in points {
+        let g = p.line.split_once('/').map_or("", |(_, g)| g).to_string();
+        if !out.contains(&g) {
+            out.push(g);
+        }
+    }
+    out
+}
+
+/// The file names of a case's plots, for each group (error against cost, error against
+/// resolution).
+pub fn plot_files(case: &str, points: &[Point]) -> Vec<(String, [String; 2])> {
+    let pts: Vec<Point> = points.iter().filter(|p| p.case == case).cloned().collect();
+    groups(&pts)
+        .into_iter()
+        .map(|g| {
+            let suffix = if g.is_empty() {
+                String::new()
+            } else {
+                format!("_{g}")
+            };
+            let files = [
+                format!("{case}_error_vs_cost{suffix}.png"),
+                format!("{case}_error_vs_dx{suffix}.png"),
+            ];
+            (g, files)
+        })
+        .collect()
+}
+
+/// The plots of one case, a pair per group (file names relative to the convergence directory).
+/// A signed error metric is drawn as its magnitude on the log axes.
 pub fn plot_case(dir: &Path, case: &str, points: &[Point]) -> anyhow::Result<Vec<String>> {
     let pts: Vec<Point> = points.iter().filter(|p| p.case == case).cloned().collect();
     let Some(first) = pts.first() else {
         return Ok(Vec::new());
     };
-    let err_label = format!("{} ({})", first.error_metric, first.error_unit);
+    let signed = pts.iter().any(|p| p.error < 0.0);
+    let err_label = if signed {
+        format!("|{}| ({})", first.error_metric, first.error_unit)
+    } else {
+        format!("{} ({})", first.error_metric, first.error_unit)
+    };
     let x_label = format!("{} ({})", first.x_name, first.x_unit);
-    let lines = lines(&pts);
-    let mut cost = LineChart::new(
-        format!("{case}: error against cost"),
-        format!("{} (s)", first.cost_metric),
-        err_label.clone(),
-    );
-    cost.x_log = true;
-    cost.y_log = true;
-    let mut res = LineChart::new(
-        format!("{case}: error against resolution"),
-        x_label,
-        err_label,
-    );
-    res.x_log = true;
-    res.y_log = true;
-    for (_, line, lp) in &lines {
-        let with_cost: Vec<&&Point> = lp.iter().filter(|p| p.cost_s.is_finite()).collect();
-        cost.add(
-            Series::new(
-                line.clone(),
-                with_cost.iter().map(|p| (p.cost_s, p.error)).collect(),
-                Mark::LineDots,
-            )
-            .point_labels(with_cost.iter().map(|p| p.label.clone()).collect()),
-        );
-        let order = observed_order(&lp.iter().map(|p| (p.x, p.error)).collect::<Vec<_>>());
-        let label = match order {
-            Some(o) => format!("{line} (observed order {o:.2})"),
-            None => line.clone(),
+    let mut written = Vec::new();
+    for (group, files) in plot_files(case, &pts) {
+        let in_group: Vec<Point> = pts
+            .iter()
+            .filter(|p| p.line.split_once('/').map_or("", |(_, g)| g) == group)
+            .cloned()
+            .collect();
+        let title = if group.is_empty() {
+            case.to_string()
+        } else {
+            format!("{case}, {group}")
         };
-        res.add(Series::new(
-            label,
-            lp.iter().map(|p| (p.x, p.error)).collect(),
-            Mark::LineDots,
-        ));
-    }
-    // Order-1 and order-2 guides through the geometric centre of the data.
-    let good: Vec<&Point> = pts.iter().filter(|p| p.x > 0.0 && p.error > 0.0).collect();
-    if good.len() >= 2 {
-        let n = good.len() as f64;
-        let lx = good.iter().map(|p| p.x.ln()).sum::<f64>() / n;
-        let ly = good.iter().map(|p| p.error.ln()).sum::<f64>() / n;
-        let (x0, x1) = good.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
-            (a.min(p.x), b.max(p.x))
-        });
-        for (k, grey) in [(1.0, 150u8), (2.0, 190u8)] {
-            let y = |x: f64| (ly + k * (x.ln() - lx)).exp();
-            res.add(
+        let mut cost = LineChart::new(
+            format!("{title}: error against cost"),
+            format!("{} (s)", first.cost_metric),
+            err_label.clone(),
+        );
+        cost.x_log = true;
+        cost.y_log = true;
+        let mut res = LineChart::new(
+            format!("{title}: error against resolution"),
+            x_label.clone(),
+            err_label.clone(),
+        );
+        res.x_log = true;
+        res.y_log = true;
+        for (_, line, lp) in &lines(&in_group) {
+            let scheme = line.split_once('/').map_or(line.as_str(), |(s, _)| s);
+            let with_cost: Vec<&&Point> = lp.iter().filter(|p| p.cost_s.is_finite()).collect();
+            cost.add(
                 Series::new(
-                    format!("order {k:.0} guide"),
-                    vec![(x0, y(x0)), (x1, y(x1))],
-                    Mark::Dashed,
+                    scheme.to_string(),
+                    with_cost
+                        .iter()
+                        .map(|p| (p.cost_s, p.error.abs()))
+                        .collect(),
+                    Mark::LineDots,
                 )
-                .color(plotters::style::RGBColor(grey, grey, grey)),
+                .point_labels(with_cost.iter().map(|p| p.label.clone()).collect()),
             );
+            let order = observed_order(&lp.iter().map(|p| (p.x, p.error)).collect::<Vec<_>>());
+            let label = match order {
+                Some(o) => format!("{scheme} (observed order {o:.2})"),
+                None => scheme.to_string(),
+            };
+            res.add(Series::new(
+                label,
+                lp.iter().map(|p| (p.x, p.error.abs())).collect(),
+                Mark::LineDots,
+            ));
         }
+        // Order-1 and order-2 guides through the geometric centre of the data.
+        let good: Vec<&Point> = in_group
+            .iter()
+            .filter(|p| p.x > 0.0 && p.error != 0.0)
+            .collect();
+        if good.len() >= 2 {
+            let n = good.len() as f64;
+            let lx = good.iter().map(|p| p.x.ln()).sum::<f64>() / n;
+            let ly = good.iter().map(|p| p.error.abs().ln()).sum::<f64>() / n;
+            let (x0, x1) = good.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+                (a.min(p.x), b.max(p.x))
+            });
+            for (k, grey) in [(1.0, 150u8), (2.0, 190u8)] {
+                let y = |x: f64| (ly + k * (x.ln() - lx)).exp();
+                res.add(
+                    Series::new(
+                        format!("order {k:.0} guide"),
+                        vec![(x0, y(x0)), (x1, y(x1))],
+                        Mark::Dashed,
+                    )
+                    .color(plotters::style::RGBColor(grey, grey, grey)),
+                );
+            }
+        }
+        cost.save(&dir.join(&files[0]))?;
+        res.save(&dir.join(&files[1]))?;
+        written.extend(files);
     }
-    let files = vec![
-        format!("{case}_error_vs_cost.png"),
-        format!("{case}_error_vs_dx.png"),
-    ];
-    cost.save(&dir.join(&files[0]))?;
-    res.save(&dir.join(&files[1]))?;
-    Ok(files)
+    Ok(written)
 }
 
 /// One planned run of the study.
@@ -599,12 +657,11 @@ pub fn report_section(out: &Path) -> anyhow::Result<String> {
             );
         }
         s.push('\n');
-        for f in [
-            format!("{id}_error_vs_cost.png"),
-            format!("{id}_error_vs_dx.png"),
-        ] {
-            if dir.join(&f).exists() {
-                let _ = writeln!(s, "![{f}](convergence/{f})\n");
+        for (_, files) in plot_files(id, &cp) {
+            for f in files {
+                if dir.join(&f).exists() {
+                    let _ = writeln!(s, "![{f}](convergence/{f})\n");
+                }
             }
         }
     }
@@ -728,5 +785,54 @@ mod tests {
         let empty = dir.path().join("e.csv");
         write_rows::<Point>(&empty, &[], &HEADER).unwrap();
         assert!(read_points(&empty).unwrap().is_empty());
+    }
+
+    #[test]
+    fn scheme_shape_lines_get_a_pair_of_plots_per_shape() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut pts = Vec::new();
+        for shape in ["lattice", "exact-ring"] {
+            for (scheme, sign) in [("geometric", -1.0), ("ccsf", 1.0)] {
+                for n in [10.0, 20.0, 40.0] {
+                    pts.push(Point {
+                        case: "circle-curvature".into(),
+                        line: format!("{scheme}/{shape}"),
+                        variant: format!("{scheme}/{shape}/R_over_dx={n}"),
+                        profile: "quick".into(),
+                        label: format!("R_over_dx={n}"),
+                        x_name: "1/R_over_dx".into(),
+                        x_unit: "1".into(),
+                        x: 1.0 / n,
+                        error_metric: "curvature_error".into(),
+                        error_unit: "1".into(),
+                        error: sign * 2.0 / (n * n),
+                        cost_metric: "time_per_evaluation_s".into(),
+                        cost_s: 1e-7 * n * n,
+                    });
+                }
+            }
+        }
+        let files = plot_case(dir.path(), "circle-curvature", &pts).unwrap();
+        assert_eq!(
+            files,
+            [
+                "circle-curvature_error_vs_cost_lattice.png",
+                "circle-curvature_error_vs_dx_lattice.png",
+                "circle-curvature_error_vs_cost_exact-ring.png",
+                "circle-curvature_error_vs_dx_exact-ring.png",
+            ]
+        );
+        for f in &files {
+            assert!(dir.path().join(f).exists(), "{f}");
+        }
+        // A signed error converges in magnitude: order 2 for either sign.
+        for line in ["geometric/lattice", "ccsf/lattice"] {
+            let lp: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.line == line)
+                .map(|p| (p.x, p.error))
+                .collect();
+            assert!((observed_order(&lp).unwrap() - 2.0).abs() < 1e-12, "{line}");
+        }
     }
 }
