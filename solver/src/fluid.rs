@@ -25,12 +25,12 @@
 
 use rayon::prelude::*;
 
+use crate::Vec2;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};
 use crate::physics::{DiffusionForm, Physics};
 use crate::surface::Moments;
-use crate::{Mat2, Vec2};
 
 /// Number of space dimensions n_D.
 pub const DIM: f64 = 2.0;
@@ -269,9 +269,7 @@ impl<K: SphKernel> Pass<'_, K> {
             return (Rates::default(), Moments::default());
         }
         // Pass 1 of the surface pipeline (Eqs. 9, 12, 15), when asked for.
-        let mut m_a = Mat2::zeros();
-        let mut m_grad_c = Vec2::zeros();
-        let mut m_gamma = pi.vol * w0;
+        let mut m = Moments::self_term(pi.vol, w0);
         let ti = if TENSILE {
             tensile_r(pi.p, pi.rho, t_eps)
         } else {
@@ -301,11 +299,7 @@ impl<K: SphKernel> Pass<'_, K> {
             if MOM && r2 != 0.0 {
                 // As in `surface::moments` (coincident particles left out).
                 let (wm, fm) = kernel.w_and_factor(r);
-                let gm = rij * fm;
-                m_grad_c += gm * vj;
-                m_gamma += wm * vj;
-                // gradW_ij (x) (r_j - r_i) = -gradW_ij (x) r_ij
-                m_a -= gm * rij.transpose() * vj;
+                m.add_neighbour(rij, wm, fm, vj);
             }
             let uij = pi.vel - pj.vel;
             div += uij.dot(&g) * vj;
@@ -352,11 +346,6 @@ impl<K: SphKernel> Pass<'_, K> {
             acc,
             drho: pi.rho * div + dif_c * dif,
             xsph: xs * xsph_eps,
-        };
-        let m = Moments {
-            a: m_a,
-            grad_c: m_grad_c,
-            gamma: m_gamma,
         };
         (rates, m)
     }

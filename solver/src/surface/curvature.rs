@@ -244,6 +244,33 @@ pub struct SurfaceInputs<'a> {
     pub normal: &'a [Vec2],
 }
 
+impl SurfaceInputs<'_> {
+    /// Visits the detected surface neighbours j of particle i inside the kernel support, with
+    /// W_ij: the Shepard weights with which the band extensions carry a surface value to the
+    /// transitional particles.
+    #[inline]
+    pub fn for_each_surface_neighbour<K: SphKernel>(
+        &self,
+        kernel: &K,
+        i: usize,
+        mut f: impl FnMut(usize, f64),
+    ) {
+        let support2 = kernel.support() * kernel.support();
+        let ri = self.particles.pos[i];
+        for &j in self.neighbours.of(i) {
+            let j = j as usize;
+            if self.class[j] != SurfaceClass::Surface {
+                continue;
+            }
+            let r2 = (ri - self.particles.pos[j]).norm_squared();
+            if r2 >= support2 {
+                continue;
+            }
+            f(j, kernel.w(r2.sqrt()));
+        }
+    }
+}
+
 /// Eq. (8) unit normals with a cut-off on |grad c| (in 1/m).
 pub fn unit_normals(moments: &[Moments], cutoff: f64, out: &mut Vec<Vec2>) {
     out.resize(moments.len(), Vec2::zeros());

@@ -373,7 +373,6 @@ pub fn extend_to_band<K: SphKernel>(
     scratch: &mut Vec<Vec2>,
 ) {
     let p = input.particles;
-    let support2 = kernel.support() * kernel.support();
     scratch.clear();
     scratch.extend_from_slice(grad);
     let surface = &*scratch;
@@ -384,21 +383,11 @@ pub fn extend_to_band<K: SphKernel>(
             if p.kind[i] != Kind::Fluid || input.class[i] != SurfaceClass::Transitional {
                 return;
             }
-            let ri = p.pos[i];
             let (mut sw, mut sg) = (0.0, Vec2::zeros());
-            for &j in input.neighbours.of(i) {
-                let j = j as usize;
-                if input.class[j] != SurfaceClass::Surface {
-                    continue;
-                }
-                let r2 = (ri - p.pos[j]).norm_squared();
-                if r2 >= support2 {
-                    continue;
-                }
-                let w = kernel.w(r2.sqrt());
+            input.for_each_surface_neighbour(kernel, i, |j, w| {
                 sw += w;
                 sg += surface[j] * w;
-            }
+            });
             *g = if sw > 0.0 { sg / sw } else { Vec2::zeros() };
         });
 }

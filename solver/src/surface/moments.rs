@@ -31,6 +31,27 @@ pub struct Moments {
 }
 
 impl Moments {
+    /// The moments before any neighbour: the self term V_i W(0) of Gamma_i.
+    #[inline]
+    pub fn self_term(vol_i: f64, w0: f64) -> Self {
+        Self {
+            a: Mat2::zeros(),
+            grad_c: Vec2::zeros(),
+            gamma: vol_i * w0,
+        }
+    }
+
+    /// Adds neighbour j at r_ij = r_i - r_j (not coincident, inside the support) with kernel
+    /// value `w`, gradient factor `f` (gradW_ij = f r_ij) and volume `vol_j`.
+    #[inline]
+    pub fn add_neighbour(&mut self, rij: Vec2, w: f64, f: f64, vol_j: f64) {
+        let g = rij * f;
+        self.grad_c += g * vol_j;
+        self.gamma += w * vol_j;
+        // gradW_ij (x) (r_j - r_i) = -gradW_ij (x) r_ij
+        self.a -= g * rij.transpose() * vol_j;
+    }
+
     /// Eq. (20): div r_i = trace(A_i) (2 in a full support in 2D).
     pub fn div_r(&self) -> f64 {
         self.a.trace()
@@ -116,25 +137,17 @@ pub fn moments_of_points<K: SphKernel>(
                 *o = Moments::default();
                 return;
             }
-            let ri = pi.pos;
-            let mut a = Mat2::zeros();
-            let mut grad_c = Vec2::zeros();
-            let mut gamma = pi.vol * w0;
+            let mut m = Moments::self_term(pi.vol, w0);
             for &j in neighbours.of(i) {
                 let pj = &points[j as usize];
-                let rij = ri - pj.pos;
+                let rij = pi.pos - pj.pos;
                 let r2 = rij.norm_squared();
                 if r2 >= support2 || r2 == 0.0 {
                     continue;
                 }
                 let (w, f) = kernel.w_and_factor(r2.sqrt());
-                let vj = pj.vol;
-                let g = rij * f;
-                grad_c += g * vj;
-                gamma += w * vj;
-                // gradW_ij (x) (r_j - r_i) = -gradW_ij (x) r_ij
-                a -= g * rij.transpose() * vj;
+                m.add_neighbour(rij, w, f, pj.vol);
             }
-            *o = Moments { a, grad_c, gamma };
+            *o = m;
         });
 }

@@ -111,7 +111,6 @@ pub fn extend_to_band<K: crate::kernel::SphKernel>(
     scratch: &mut Vec<Curvature>,
 ) {
     let p = input.particles;
-    let support2 = kernel.support() * kernel.support();
     scratch.clear();
     scratch.extend_from_slice(curvature);
     let surface = &*scratch;
@@ -123,22 +122,12 @@ pub fn extend_to_band<K: crate::kernel::SphKernel>(
             if p.kind[i] != Kind::Fluid || input.class[i] != SurfaceClass::Transitional {
                 return;
             }
-            let ri = p.pos[i];
             let (mut sw, mut sk, mut sn) = (0.0, 0.0, Vec2::zeros());
-            for &j in input.neighbours.of(i) {
-                let j = j as usize;
-                if input.class[j] != SurfaceClass::Surface {
-                    continue;
-                }
-                let r2 = (ri - p.pos[j]).norm_squared();
-                if r2 >= support2 {
-                    continue;
-                }
-                let w = kernel.w(r2.sqrt());
+            input.for_each_surface_neighbour(kernel, i, |j, w| {
                 sw += w;
                 sk += surface[j].kappa * w;
                 sn += surface[j].normal * w;
-            }
+            });
             *c = if sw > 0.0 && sn.norm() > 0.0 {
                 Curvature {
                     kappa: sk / sw,
