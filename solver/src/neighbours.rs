@@ -4,17 +4,33 @@
 //! sort; the neighbours of particle `i` are found in the 3 x 3 block of cells around it and
 //! stored contiguously, in a fixed order (cells row by row, then by particle index inside a
 //! cell), so that every sum over neighbours is evaluated in the same order whatever the
-//! number of threads. The list is built in parallel chunks whose results are concatenated
-//! in chunk order. [`brute_force`] is the O(n^2) oracle the tests compare against.
+//! number of threads. The three cells of a row are contiguous in the sorted order, and the
+//! grid keeps a copy of the positions in that order, so the candidates of a row are one
+//! contiguous stream. The list is built in parallel chunks whose results are copied, in
+//! parallel, to their places in chunk order. [`brute_force`] is the O(n^2) oracle the tests
+//! compare against.
 
 use rayon::prelude::*;
 
 use crate::Vec2;
 
-/// Neighbour lists in compressed sparse row form: the neighbours of `i` are
-/// `indices[offsets[i]..offsets[i + 1]]`. A particle is never its own neighbour.
-#[derive(Clone, Debug, Default)]
+/// Particles per block of the list (a power of two): the unit of parallel work of the build.
+const BLOCK: usize = 2048;
+
+/// Neighbour lists in compressed sparse row form, in blocks of [`BLOCK`] consecutive
+/// particles: the neighbours of `i` are `indices[offsets[k]..offsets[k + 1]]` of block
+/// `i / BLOCK`, `k = i % BLOCK`. Each block is built by one task straight into its own
+/// arrays, so a build neither concatenates nor keeps a second copy of the pairs. A particle is
+/// never its own neighbour.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct NeighbourList {
+    blocks: Vec<ListBlock>,
+    len: usize,
+}
+
+/// The CSR arrays of one block of particles (offsets local to the block).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+struct ListBlock {
     offsets: Vec<u32>,
     indices: Vec<u32>,
 }
@@ -23,23 +39,30 @@ impl NeighbourList {
     /// The neighbours of particle `i`.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
-        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        let b = &self.blocks[i / BLOCK];
+        let k = i % BLOCK;
+        &b.indices[b.offsets[k] as usize..b.offsets[k + 1] as usize]
     }
     /// Number of particles the list covers.
     pub fn len(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
+        self.len
     }
     /// True when the list covers no particle.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.len == 0
     }
     /// Total number of (directed) neighbour pairs.
     pub fn pair_count(&self) -> usize {
-        self.indices.len()
+        self.blocks.iter().map(|b| b.indices.len()).sum()
     }
     /// Bytes held by the list.
     pub fn heap_bytes(&self) -> usize {
-        4 * (self.offsets.capacity() + self.indices.capacity())
+        size_of::<ListBlock>() * self.blocks.capacity()
+            + self
+                .blocks
+                .iter()
+                .map(|b| 4 * (b.offsets.capacity() + b.indices.capacity()))
+                .sum::<usize>()
     }
 }
 
@@ -54,7 +77,13 @@ pub struct CellGrid {
     cell_start: Vec<u32>,
     /// Particle indices sorted by cell, stable (ascending index inside a cell).
     sorted: Vec<u32>,
+    /// `sorted_x[k], sorted_y[k]` = `positions[sorted[k]]`: the candidates of a row of cells,
+    /// contiguous (two arrays, so that the counting loop vectorises).
+    sorted_x: Vec<f64>,
+    sorted_y: Vec<f64>,
     cell_of: Vec<u32>,
+    /// The counting sort's running cursor per cell (kept to avoid an allocation per build).
+    cursor: Vec<u32>,
 }
 
 impl CellGrid {
@@ -92,12 +121,24 @@ impl CellGrid {
         }
         self.sorted.resize(n, 0);
         // Stable scatter: a running cursor per cell (sequential, O(n)).
-        let mut cursor: Vec<u32> = self.cell_start[..ncell].to_vec();
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.cell_start[..ncell]);
         for (i, &c) in self.cell_of.iter().enumerate() {
-            let slot = &mut cursor[c as usize];
+            let slot = &mut self.cursor[c as usize];
             self.sorted[*slot as usize] = i as u32;
             *slot += 1;
         }
+        self.sorted_x.resize(n, 0.0);
+        self.sorted_y.resize(n, 0.0);
+        self.sorted_x
+            .par_iter_mut()
+            .zip(self.sorted_y.par_iter_mut())
+            .zip(self.sorted.par_iter())
+            .with_min_len(4096)
+            .for_each(|((x, y), &i)| {
+                let q = positions[i as usize];
+                (*x, *y) = (q.x, q.y);
+            });
     }
 
     /// Particle indices in cell order: applying this permutation sorts particles by cell.
@@ -110,38 +151,46 @@ impl CellGrid {
         (self.nx, self.ny)
     }
 
+    /// The rows of the 3 x 3 block of cells around `p`: for each row from the bottom, the
+    /// range of the sorted order its (up to) three cells cover.
     #[inline]
-    fn cell(&self, ix: usize, iy: usize) -> &[u32] {
-        let c = iy * self.nx + ix;
-        &self.sorted[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
-    }
-
-    /// Appends to `out` the particles within `radius` of `positions[i]` (excluding `i`),
-    /// cells row by row from the lower left, ascending index inside each cell.
-    #[inline]
-    fn gather(&self, positions: &[Vec2], i: usize, radius2: f64, out: &mut Vec<u32>) {
-        let p = positions[i];
+    fn block_rows(&self, p: Vec2) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
         let (ix, iy) = cell_coords(p, self.origin, self.inv_cell, self.nx, self.ny);
         let x0 = ix.saturating_sub(1);
         let x1 = (ix + 1).min(self.nx - 1);
         let y0 = iy.saturating_sub(1);
         let y1 = (iy + 1).min(self.ny - 1);
-        for cy in y0..=y1 {
-            for cx in x0..=x1 {
-                for &j in self.cell(cx, cy) {
-                    if j as usize != i && (positions[j as usize] - p).norm_squared() < radius2 {
-                        out.push(j);
-                    }
+        (y0..=y1).map(move |cy| {
+            let row = cy * self.nx;
+            self.cell_start[row + x0] as usize..self.cell_start[row + x1 + 1] as usize
+        })
+    }
+
+    /// Appends to `out` the particles within `radius` of `p = positions[i]` (excluding `i`):
+    /// cells row by row from the lower left, ascending index inside each cell, because the
+    /// cells of a row are one contiguous sorted range.
+    #[inline]
+    fn gather(&self, p: Vec2, i: u32, radius2: f64, out: &mut Vec<u32>) {
+        for rows in self.block_rows(p) {
+            let xs = &self.sorted_x[rows.clone()];
+            let ys = &self.sorted_y[rows.clone()];
+            for ((&x, &y), &j) in xs.iter().zip(ys).zip(&self.sorted[rows]) {
+                let (dx, dy) = (x - p.x, y - p.y);
+                if dx * dx + dy * dy < radius2 && j != i {
+                    out.push(j);
                 }
             }
         }
     }
 }
 
+/// The cell of `p`, clamped to the grid. The offset is clamped to >= 0 before the cast, and a
+/// cast of a non-negative float truncates, so this is the floor (a NaN lands in cell 0)
+/// without a call to `floor` (which x86-64 before SSE4.1 has no instruction for).
 #[inline]
 fn cell_coords(p: Vec2, origin: Vec2, inv: f64, nx: usize, ny: usize) -> (usize, usize) {
-    let ix = (((p.x - origin.x) * inv).floor().max(0.0) as usize).min(nx - 1);
-    let iy = (((p.y - origin.y) * inv).floor().max(0.0) as usize).min(ny - 1);
+    let ix = ((((p.x - origin.x) * inv).max(0.0)) as usize).min(nx - 1);
+    let iy = ((((p.y - origin.y) * inv).max(0.0)) as usize).min(ny - 1);
     (ix, iy)
 }
 
@@ -159,14 +208,10 @@ fn bounding_box(positions: &[Vec2]) -> (Vec2, Vec2) {
     }
 }
 
-/// Particles per parallel chunk of the list build.
-const CHUNK: usize = 2048;
-
 /// The cell-list neighbour search, with buffers kept between rebuilds.
 #[derive(Clone, Debug, Default)]
 pub struct CellList {
     grid: CellGrid,
-    chunks: Vec<(Vec<u32>, Vec<u32>)>,
 }
 
 impl CellList {
@@ -180,58 +225,49 @@ impl CellList {
         &self.grid
     }
 
-    /// Rebuilds `list` with every pair closer than `radius` (m).
+    /// Bins `positions` into cells of side `radius` (m) without building a list, and returns
+    /// the cell order ([`CellGrid::order`]) that a re-ordering of the particles applies.
+    pub fn cell_order(&mut self, positions: &[Vec2], radius: f64) -> &[u32] {
+        self.grid.rebuild(positions, radius);
+        self.grid.order()
+    }
+
+    /// Rebuilds `list` with every pair closer than `radius` (m), one block of particles per
+    /// parallel task.
     pub fn build(&mut self, positions: &[Vec2], radius: f64, list: &mut NeighbourList) {
         let n = positions.len();
         self.grid.rebuild(positions, radius);
-        let nchunks = n.div_ceil(CHUNK);
-        self.chunks.resize_with(nchunks, Default::default);
         let grid = &self.grid;
         let r2 = radius * radius;
-        self.chunks
+        list.len = n;
+        list.blocks.resize_with(n.div_ceil(BLOCK), Default::default);
+        list.blocks
             .par_iter_mut()
+            .zip(positions.par_chunks(BLOCK))
             .enumerate()
-            .for_each(|(c, (counts, idx))| {
-                counts.clear();
-                idx.clear();
-                let start = c * CHUNK;
-                let end = (start + CHUNK).min(n);
-                for i in start..end {
-                    let before = idx.len();
-                    grid.gather(positions, i, r2, idx);
-                    counts.push((idx.len() - before) as u32);
+            .for_each(|(b, (block, points))| {
+                block.offsets.clear();
+                block.indices.clear();
+                block.offsets.push(0);
+                for (k, &p) in points.iter().enumerate() {
+                    grid.gather(p, (b * BLOCK + k) as u32, r2, &mut block.indices);
+                    assert!(
+                        block.indices.len() < u32::MAX as usize,
+                        "too many neighbour pairs for u32 offsets"
+                    );
+                    block.offsets.push(block.indices.len() as u32);
                 }
             });
-        list.offsets.clear();
-        list.offsets.reserve(n + 1);
-        list.offsets.push(0);
-        let total: usize = self.chunks.iter().map(|(_, idx)| idx.len()).sum();
-        assert!(
-            total < u32::MAX as usize,
-            "too many neighbour pairs for u32 offsets"
-        );
-        list.indices.clear();
-        list.indices.reserve(total);
-        let mut acc = 0u32;
-        for (counts, idx) in &self.chunks {
-            for &k in counts {
-                acc += k;
-                list.offsets.push(acc);
-            }
-            list.indices.extend_from_slice(idx);
-        }
     }
 
     /// Bytes held by the search's buffers.
     pub fn heap_bytes(&self) -> usize {
-        4 * (self.grid.cell_start.capacity()
-            + self.grid.sorted.capacity()
-            + self.grid.cell_of.capacity())
-            + self
-                .chunks
-                .iter()
-                .map(|(a, b)| 4 * (a.capacity() + b.capacity()))
-                .sum::<usize>()
+        let g = &self.grid;
+        4 * (g.cell_start.capacity()
+            + g.sorted.capacity()
+            + g.cell_of.capacity()
+            + g.cursor.capacity())
+            + 8 * (g.sorted_x.capacity() + g.sorted_y.capacity())
     }
 }
 
@@ -239,16 +275,23 @@ impl CellList {
 pub fn brute_force(positions: &[Vec2], radius: f64) -> NeighbourList {
     let r2 = radius * radius;
     let mut list = NeighbourList {
-        offsets: vec![0],
-        indices: Vec::new(),
+        blocks: Vec::new(),
+        len: positions.len(),
     };
     for (i, p) in positions.iter().enumerate() {
+        if i % BLOCK == 0 {
+            list.blocks.push(ListBlock {
+                offsets: vec![0],
+                indices: Vec::new(),
+            });
+        }
+        let block = list.blocks.last_mut().expect("a block was pushed");
         for (j, q) in positions.iter().enumerate() {
             if i != j && (q - p).norm_squared() < r2 {
-                list.indices.push(j as u32);
+                block.indices.push(j as u32);
             }
         }
-        list.offsets.push(list.indices.len() as u32);
+        block.offsets.push(block.indices.len() as u32);
     }
     list
 }
@@ -353,7 +396,7 @@ mod tests {
                 let mut cl = CellList::new();
                 let mut list = NeighbourList::default();
                 cl.build(&pts, 0.02, &mut list);
-                (list.offsets, list.indices, cl.grid.sorted)
+                (list, cl.grid.sorted)
             })
         };
         assert_eq!(build(1), build(2));

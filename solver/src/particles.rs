@@ -5,6 +5,8 @@
 //! follows them). Fields that only some physics needs (temperature, ...) are `Option`s that
 //! are `None` unless a term that reads them is switched on.
 
+use rayon::prelude::*;
+
 use crate::Vec2;
 
 /// What a particle is.
@@ -37,6 +39,26 @@ pub struct Particles {
     pub id: Vec<u32>,
     /// Temperature T (K), present only when a thermal term is on.
     pub temperature: Option<Vec<f64>>,
+}
+
+/// Scratch arrays of [`Particles::permute_with`], one per element type.
+#[derive(Clone, Debug, Default)]
+pub struct PermuteBuffers {
+    vec2: Vec<Vec2>,
+    real: Vec<f64>,
+    kind: Vec<Kind>,
+    id: Vec<u32>,
+}
+
+impl PermuteBuffers {
+    /// Bytes held by the buffers.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        size_of::<Vec2>() * self.vec2.capacity()
+            + 8 * self.real.capacity()
+            + self.kind.capacity()
+            + 4 * self.id.capacity()
+    }
 }
 
 impl Particles {
@@ -83,20 +105,28 @@ impl Particles {
 
     /// Re-orders every array so that new index `k` holds old particle `order[k]`.
     pub fn permute(&mut self, order: &[u32]) {
+        self.permute_with(order, &mut PermuteBuffers::default());
+    }
+
+    /// [`permute`](Self::permute) in parallel, through `buffers` (kept by the caller between
+    /// calls, so that a re-ordering allocates nothing once they have grown).
+    pub fn permute_with(&mut self, order: &[u32], buffers: &mut PermuteBuffers) {
         assert_eq!(order.len(), self.len());
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            let out: Vec<T> = order.iter().map(|&i| v[i as usize]).collect();
-            *v = out;
+        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32], buffer: &mut Vec<T>) {
+            buffer.clear();
+            buffer.par_extend(order.par_iter().with_min_len(4096).map(|&i| v[i as usize]));
+            std::mem::swap(v, buffer);
         }
-        apply(&mut self.pos, order);
-        apply(&mut self.vel, order);
-        apply(&mut self.rho, order);
-        apply(&mut self.pressure, order);
-        apply(&mut self.mass, order);
-        apply(&mut self.kind, order);
-        apply(&mut self.id, order);
+        let b = buffers;
+        apply(&mut self.pos, order, &mut b.vec2);
+        apply(&mut self.vel, order, &mut b.vec2);
+        apply(&mut self.rho, order, &mut b.real);
+        apply(&mut self.pressure, order, &mut b.real);
+        apply(&mut self.mass, order, &mut b.real);
+        apply(&mut self.kind, order, &mut b.kind);
+        apply(&mut self.id, order, &mut b.id);
         if let Some(t) = &mut self.temperature {
-            apply(t, order);
+            apply(t, order, &mut b.real);
         }
     }
 

@@ -24,7 +24,7 @@ use crate::integrate::{self, DtLimit, StepBounds};
 use crate::kernel::Kernel;
 use crate::monitor::{self, SimulationError};
 use crate::neighbours::{CellList, NeighbourList};
-use crate::particles::{Kind, Particles};
+use crate::particles::{Kind, Particles, PermuteBuffers};
 use crate::physics::Physics;
 use crate::surface::SurfaceState;
 use crate::with_kernel;
@@ -97,6 +97,7 @@ pub struct Simulation {
     counters: RunCounters,
     phases: PhaseTimes,
     search: CellList,
+    permute_buffers: PermuteBuffers,
     neighbours: NeighbourList,
     built_at: Vec<Vec2>,
     walls: Vec<u32>,
@@ -129,6 +130,7 @@ impl Simulation {
             counters: RunCounters::default(),
             phases: PhaseTimes::default(),
             search: CellList::new(),
+            permute_buffers: PermuteBuffers::default(),
             neighbours: NeighbourList::default(),
             built_at: Vec::with_capacity(n),
             walls: Vec::new(),
@@ -218,6 +220,7 @@ impl Simulation {
         self.particles.heap_bytes()
             + self.neighbours.heap_bytes()
             + self.search.heap_bytes()
+            + self.permute_buffers.heap_bytes()
             + v2 * (self.built_at.capacity() + self.pos0.capacity() + self.vel0.capacity())
             + 8 * self.rho0.capacity()
             + size_of::<Rates>() * self.rates.capacity()
@@ -371,10 +374,9 @@ impl Simulation {
         let radius = self.kernel.support() + self.skin();
         let every = self.physics.neighbours.reorder_every as u64;
         if may_reorder && every > 0 && self.counters.rebuilds.is_multiple_of(every) {
-            self.search
-                .build(&self.particles.pos, radius, &mut self.neighbours);
-            let order = self.search.grid().order().to_vec();
-            self.particles.permute(&order);
+            let order = self.search.cell_order(&self.particles.pos, radius);
+            self.particles
+                .permute_with(order, &mut self.permute_buffers);
             self.counters.reorders += 1;
         }
         self.search
