@@ -1,11 +1,14 @@
 //! `harness bench`: fixed-length runs (a fixed number of steps, not an end time, so that two
 //! versions of the code compare like with like) of the cases' scenes at several sizes and
 //! thread counts, written to `performance.csv`:
-//! `case,particles,steps,threads,wall_time_s,particle_steps_per_s,bytes_per_particle`.
+//! `case,particles,steps,rebuilds,threads,wall_time_s,particle_steps_per_s,bytes_per_particle`.
 //!
 //! Each configuration is run `repeats` times after a few warm-up steps; the row holds the
-//! median wall time. `bytes_per_particle` is the heap memory the simulation holds (particles,
-//! neighbour lists, scratch buffers) divided by the particle count.
+//! median wall time. `rebuilds` counts the neighbour-list rebuilds inside the timed steps (a
+//! scene that starts at rest, like the dam break, may have none there, while a developed
+//! flow rebuilds every few steps; `neighbours/rebuild` of the criterion benches prices one).
+//! `bytes_per_particle` is the heap memory the simulation holds (particles, neighbour lists,
+//! scratch buffers) divided by the particle count.
 
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
@@ -27,6 +30,8 @@ pub struct BenchRow {
     pub particles: usize,
     /// Timed steps.
     pub steps: u64,
+    /// Neighbour-list rebuilds during the timed steps.
+    pub rebuilds: u64,
     /// Worker threads.
     pub threads: usize,
     /// Median wall time of the timed steps (s).
@@ -131,6 +136,7 @@ pub fn measure(
         let mut times = Vec::new();
         let mut particles = 0;
         let mut bytes = 0;
+        let mut rebuilds = 0;
         let mut phases = Vec::new();
         for _ in 0..opts.repeats.max(1) {
             let (p, ph) = build(n);
@@ -139,11 +145,13 @@ pub fn measure(
                 sim.step().with_context(|| format!("{case} warm-up"))?;
             }
             let before = sim.phase_times().entries();
+            let rebuilds_before = sim.counters().rebuilds;
             let t0 = Instant::now();
             for _ in 0..opts.steps {
                 sim.step().with_context(|| format!("{case} timed steps"))?;
             }
             times.push(t0.elapsed());
+            rebuilds = sim.counters().rebuilds - rebuilds_before;
             particles = sim.particles().len();
             bytes = sim.heap_bytes();
             let after = sim.phase_times().entries();
@@ -170,6 +178,7 @@ pub fn measure(
             case: case.to_string(),
             particles,
             steps: opts.steps,
+            rebuilds,
             threads,
             wall_time_s: t,
             particle_steps_per_s: particles as f64 * opts.steps as f64 / t,
@@ -262,12 +271,12 @@ pub fn report_section(out: &Path) -> anyhow::Result<String> {
         v
     };
     s.push_str(
-        "| case | particles | steps | threads | particle-steps/s | B/particle | 2 threads / 1 |",
+        "| case | particles | steps | rebuilds | threads | particle-steps/s | B/particle | 2 threads / 1 |",
     );
     for n in &names {
         let _ = write!(s, " {n} |");
     }
-    s.push_str("\n| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
+    s.push_str("\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
     for _ in &names {
         s.push_str(" ---: |");
     }
@@ -284,10 +293,11 @@ pub fn report_section(out: &Path) -> anyhow::Result<String> {
         };
         let _ = write!(
             s,
-            "| {} | {} | {} | {} | {:.3e} | {:.0} | {} |",
+            "| {} | {} | {} | {} | {} | {:.3e} | {:.0} | {} |",
             r.case,
             r.particles,
             r.steps,
+            r.rebuilds,
             r.threads,
             r.particle_steps_per_s,
             r.bytes_per_particle,
@@ -344,7 +354,7 @@ mod tests {
         assert_eq!(rows.len(), scenes().len());
         let text = std::fs::read_to_string(dir.path().join("performance.csv")).unwrap();
         assert!(text.starts_with(
-            "case,particles,steps,threads,wall_time_s,particle_steps_per_s,bytes_per_particle\n"
+            "case,particles,steps,rebuilds,threads,wall_time_s,particle_steps_per_s,bytes_per_particle\n"
         ));
         assert!(
             rows.iter()
@@ -354,7 +364,10 @@ mod tests {
         assert!(section.starts_with("## Performance"));
         for r in &rows {
             assert!(
-                section.contains(&format!("| {} | {} | 2 | 1 |", r.case, r.particles)),
+                section.contains(&format!(
+                    "| {} | {} | 2 | {} | 1 |",
+                    r.case, r.particles, r.rebuilds
+                )),
                 "{section}"
             );
         }
