@@ -69,6 +69,28 @@ pub fn detect<K: SphKernel>(
     settings: &DetectionSettings,
     out: &mut Vec<SurfaceClass>,
 ) {
+    detect_with(
+        kernel,
+        p,
+        neighbours,
+        moments,
+        settings,
+        out,
+        &mut Vec::new(),
+    );
+}
+
+/// [`detect`] with the surface flags the second gather reads kept in `scratch` by the caller
+/// (no allocation once it has grown).
+pub fn detect_with<K: SphKernel>(
+    kernel: &K,
+    p: &Particles,
+    neighbours: &NeighbourList,
+    moments: &[Moments],
+    settings: &DetectionSettings,
+    out: &mut Vec<SurfaceClass>,
+    scratch: &mut Vec<bool>,
+) {
     let h = kernel.h();
     let support2 = kernel.support() * kernel.support();
     let threshold = settings.div_r_fraction * DIM;
@@ -94,7 +116,9 @@ pub fn detect<K: SphKernel>(
             };
         });
     // Second gather: transitional particles read the classes of their neighbours.
-    let surface: Vec<bool> = out.iter().map(|c| *c == SurfaceClass::Surface).collect();
+    scratch.clear();
+    scratch.extend(out.iter().map(|c| *c == SurfaceClass::Surface));
+    let surface = &*scratch;
     out.par_iter_mut()
         .enumerate()
         .with_min_len(512)

@@ -171,6 +171,8 @@ pub struct SurfaceState {
     pub grad_t: Vec<Vec2>,
     /// Scratch copy for the band extension.
     pub grad_scratch: Vec<Vec2>,
+    /// Scratch of the detection: which particles are surface particles.
+    pub surface_flags: Vec<bool>,
 }
 
 impl SurfaceState {
@@ -183,6 +185,7 @@ impl SurfaceState {
             + 8 * self.delta.capacity()
             + size_of::<Curvature>() * self.curvature_scratch.capacity()
             + size_of::<Vec2>() * (self.grad_t.capacity() + self.grad_scratch.capacity())
+            + self.surface_flags.capacity()
     }
 
     /// Pass 1, normals and (if `detection` is given) the surface set.
@@ -207,7 +210,15 @@ impl SurfaceState {
     ) {
         curvature::unit_normals(&self.moments, NORMAL_FLOOR_H / kernel.h(), &mut self.normal);
         match detection {
-            Some(d) => detection::detect(kernel, p, neighbours, &self.moments, d, &mut self.class),
+            Some(d) => detection::detect_with(
+                kernel,
+                p,
+                neighbours,
+                &self.moments,
+                d,
+                &mut self.class,
+                &mut self.surface_flags,
+            ),
             None => {
                 self.class.clear();
                 self.class.resize(p.len(), SurfaceClass::Inner);
