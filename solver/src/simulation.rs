@@ -278,13 +278,8 @@ impl Simulation {
         }
         let rebuilds_before = self.counters.rebuilds;
         self.ensure_neighbours(true);
-        let t = Instant::now();
-        self.pos0.copy_from_slice(&self.particles.pos);
-        self.vel0.copy_from_slice(&self.particles.vel);
-        self.rho0.copy_from_slice(&self.particles.rho);
-        self.phases.integrate += t.elapsed();
 
-        // Predictor (Eq. 44), with the rates at t^n.
+        // Predictor (Eq. 44), with the rates at t^n; it saves q^n as it goes.
         self.evaluate_rates();
         let t = Instant::now();
         self.advance_half(dt, false);
@@ -482,7 +477,8 @@ impl Simulation {
         }
     }
 
-    /// q = q^n + dt/2 rate; positions move with the (corrected) velocity plus XSPH.
+    /// q = q^n + dt/2 rate; positions move with the (corrected) velocity plus XSPH. The
+    /// predictor first saves the state q^n it starts from (for the corrector and Eq. 46-47).
     fn advance_half(&mut self, dt: f64, corrector: bool) {
         let half = 0.5 * dt;
         let (rho0, c0) = (self.physics.rho0, self.physics.c0);
@@ -496,12 +492,15 @@ impl Simulation {
             .zip(self.rates.par_iter())
             .zip(
                 self.pos0
-                    .par_iter()
-                    .zip(self.vel0.par_iter())
-                    .zip(self.rho0.par_iter()),
+                    .par_iter_mut()
+                    .zip(self.vel0.par_iter_mut())
+                    .zip(self.rho0.par_iter_mut()),
             )
             .with_min_len(4096)
             .for_each(|((((((x, u), r), pr), k), rt), ((x0, u0), r0))| {
+                if !corrector {
+                    (*x0, *u0, *r0) = (*x, *u, *r);
+                }
                 if *k != Kind::Fluid {
                     return;
                 }
