@@ -6,11 +6,11 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
-use meltsph::fluid::{FluidTerms, Rates, fluid_rates, pack};
+use meltsph::fluid::{FluidTerms, Rates, fluid_rates, fluid_rates_and_moments, pack};
 use meltsph::geometry::{lattice_block, lattice_disc, tank_walls};
 use meltsph::kernel::WendlandC2;
 use meltsph::neighbours::{CellList, NeighbourList};
-use meltsph::physics::{DensityDiffusion, Viscosity};
+use meltsph::physics::{ArtificialViscosity, DensityDiffusion, TensileCorrection, Viscosity, Xsph};
 use meltsph::surface::curvature::{CurvatureOptions, curvature};
 use meltsph::surface::gradient::surface_gradient;
 use meltsph::surface::{
@@ -58,6 +58,27 @@ fn droplet(n: usize, scheme: CurvatureScheme) -> (Particles, Physics) {
     (p, ph)
 }
 
+/// `positions` moved by a deterministic pseudo-random offset of up to `amplitude` (m) in each
+/// coordinate: the disorder of a flowing state, where a lattice is perfectly regular.
+fn jittered(positions: &[Vec2], amplitude: f64) -> Vec<Vec2> {
+    let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut next = move || {
+        // SplitMix64, mapped to [-1, 1).
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+    };
+    positions
+        .iter()
+        .map(|x| x + Vec2::new(next(), next()) * amplitude)
+        .collect()
+}
+
+/// The list rebuild of the tank on its initial lattice and with the particles displaced by up
+/// to dx/4 (as in a flow; a rebuild of a developed dam break costs what the jittered one does).
 fn neighbour_search(c: &mut Criterion) {
     let mut g = c.benchmark_group("neighbours");
     for n in SIZES {
@@ -66,9 +87,17 @@ fn neighbour_search(c: &mut Criterion) {
         let mut search = CellList::new();
         let mut list = NeighbourList::default();
         g.throughput(Throughput::Elements(p.len() as u64));
-        g.bench_with_input(BenchmarkId::new("rebuild", p.len()), &p, |b, p| {
-            b.iter(|| search.build(black_box(&p.pos), radius, &mut list))
-        });
+        g.bench_with_input(
+            BenchmarkId::new("rebuild/lattice", p.len()),
+            &p.pos,
+            |b, x| b.iter(|| search.build(black_box(x), radius, &mut list)),
+        );
+        let moved = jittered(&p.pos, 0.25 * ph.dx);
+        g.bench_with_input(
+            BenchmarkId::new("rebuild/jittered", p.len()),
+            &moved,
+            |b, x| b.iter(|| search.build(black_box(x), radius, &mut list)),
+        );
     }
     g.finish();
 }
@@ -89,6 +118,59 @@ fn fluid_pass(c: &mut Criterion) {
             b.iter(|| fluid_rates(&k, &terms, black_box(&points), &list, None, &mut out))
         });
     }
+    g.finish();
+}
+
+/// The cost of each optional term of the fluid pass, switched on one after the other on the
+/// tank of 4 10^4 particles: pressure and continuity alone, then the viscous term, the
+/// delta-SPH diffusion (the dam break's set), the surface moments summed in the same loop, and
+/// the terms the cases leave off (Monaghan's artificial viscosity, XSPH, the tensile term).
+fn fluid_terms(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fluid-terms");
+    let (p, base) = tank(SIZES[1]);
+    let k = WendlandC2::new(base.h());
+    let w_dx = meltsph::Kernel::new(base.kernel, base.h()).w(base.dx);
+    let mut list = NeighbourList::default();
+    CellList::new().build(&p.pos, 2.2 * base.h(), &mut list);
+    let mut points = Vec::new();
+    pack(&p, &mut points);
+    let mut out = vec![Rates::default(); p.len()];
+    let mut moments = Vec::new();
+    let mut ph = base.clone();
+    ph.viscosity = None;
+    ph.density_diffusion = None;
+    let mut variants = vec![("pressure+continuity", ph.clone())];
+    ph.viscosity = base.viscosity.clone();
+    variants.push(("+viscosity", ph.clone()));
+    ph.density_diffusion = base.density_diffusion.clone();
+    variants.push(("+delta", ph.clone()));
+    let dam_break = ph.clone();
+    ph.artificial_viscosity = Some(ArtificialViscosity { alpha: 0.02 });
+    variants.push(("+artificial-viscosity", ph.clone()));
+    ph.xsph = Some(Xsph { eps: 0.5 });
+    variants.push(("+xsph", ph.clone()));
+    ph.tensile_correction = Some(TensileCorrection::default());
+    variants.push(("+tensile", ph));
+    g.throughput(Throughput::Elements(p.len() as u64));
+    for (name, ph) in &variants {
+        let terms = FluidTerms::new(ph, w_dx);
+        g.bench_function(BenchmarkId::new(*name, p.len()), |b| {
+            b.iter(|| fluid_rates(&k, &terms, black_box(&points), &list, None, &mut out))
+        });
+    }
+    let terms = FluidTerms::new(&dam_break, w_dx);
+    g.bench_function(BenchmarkId::new("+delta+moments", p.len()), |b| {
+        b.iter(|| {
+            fluid_rates_and_moments(
+                &k,
+                &terms,
+                black_box(&points),
+                &list,
+                &mut out,
+                &mut moments,
+            )
+        })
+    });
     g.finish();
 }
 
@@ -191,6 +273,7 @@ criterion_group!(
     benches,
     neighbour_search,
     fluid_pass,
+    fluid_terms,
     surface_passes,
     whole_step
 );

@@ -49,6 +49,10 @@ fn main() {
             (p, ph)
         }
     };
+    let mut ph = ph;
+    if let Some(s) = args.get(4).and_then(|s| s.parse().ok()) {
+        ph.neighbours.skin = s;
+    }
     let mut sim = Simulation::new(p, ph).expect("valid scene");
     let t0 = std::time::Instant::now();
     for _ in 0..steps {
@@ -61,4 +65,7 @@ fn main() {
         (n * steps) as f64 / secs,
         sim.counters().rebuilds
     );
+    for (phase, seconds) in sim.phase_times().entries() {
+        println!("  {phase:<10} {seconds:8.3} s");
+    }
 }

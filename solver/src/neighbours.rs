@@ -171,14 +171,25 @@ impl CellGrid {
     /// cells of a row are one contiguous sorted range.
     #[inline]
     fn gather(&self, p: Vec2, i: u32, radius2: f64, out: &mut Vec<u32>) {
+        // Branch-free selection: in a disordered flow about a third of the candidates are
+        // accepted in no predictable pattern, and a branch per candidate mispredicts often
+        // (a rebuild of a developed dam break took 1.5 times as long as on the initial
+        // lattice). Each candidate is written to a small buffer whose length advances only
+        // when it is accepted; the buffer is appended to the list every `SELECT` candidates.
+        const SELECT: usize = 64;
+        let mut buf = [0u32; SELECT];
         for rows in self.block_rows(p) {
-            let xs = &self.sorted_x[rows.clone()];
-            let ys = &self.sorted_y[rows.clone()];
-            for ((&x, &y), &j) in xs.iter().zip(ys).zip(&self.sorted[rows]) {
-                let (dx, dy) = (x - p.x, y - p.y);
-                if dx * dx + dy * dy < radius2 && j != i {
-                    out.push(j);
+            let xs = self.sorted_x[rows.clone()].chunks(SELECT);
+            let ys = self.sorted_y[rows.clone()].chunks(SELECT);
+            for ((xs, ys), js) in xs.zip(ys).zip(self.sorted[rows].chunks(SELECT)) {
+                let mut len = 0;
+                for ((&x, &y), &j) in xs.iter().zip(ys).zip(js) {
+                    let (dx, dy) = (x - p.x, y - p.y);
+                    // len < SELECT: at most one write per candidate of a chunk.
+                    buf[len % SELECT] = j;
+                    len += usize::from((dx * dx + dy * dy < radius2) & (j != i));
                 }
+                out.extend_from_slice(&buf[..len]);
             }
         }
     }
