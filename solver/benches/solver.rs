@@ -117,6 +117,15 @@ fn fluid_pass(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("continuity+momentum", p.len()), |b| {
             b.iter(|| fluid_rates(&k, &terms, black_box(&points), &list, None, &mut out))
         });
+        // The same pass on the disordered positions of a flow (see `neighbour_search`).
+        let mut moved = p.clone();
+        moved.pos = jittered(&p.pos, 0.25 * ph.dx);
+        CellList::new().build(&moved.pos, 2.2 * ph.h(), &mut list);
+        pack(&moved, &mut points);
+        g.bench_function(
+            BenchmarkId::new("continuity+momentum/jittered", p.len()),
+            |b| b.iter(|| fluid_rates(&k, &terms, black_box(&points), &list, None, &mut out)),
+        );
     }
     g.finish();
 }
