@@ -2,8 +2,9 @@
 //!
 //! One step (Eqs. 44-47):
 //! 1. neighbours: the Verlet list is rebuilt when some particle has moved more than half the
-//!    skin since the last build (checked before each evaluation of the rates); every few
-//!    rebuilds the particle arrays are re-ordered by cell first;
+//!    skin since the last build (checked before each evaluation of the rates: the predictor
+//!    and the step end record it as they move the particles, a separate pass checks after
+//!    any other change); every few rebuilds the particle arrays are re-ordered by cell first;
 //! 2. walls: pressure, density and ghost velocity extrapolated (Adami et al. 2012);
 //! 3. surface: when surface physics is on, the pipeline of [`crate::surface`] gives each
 //!    particle a body acceleration (surface tension, ...);
@@ -100,6 +101,9 @@ pub struct Simulation {
     permute_buffers: PermuteBuffers,
     neighbours: NeighbourList,
     built_at: Vec<Vec2>,
+    /// Whether some particle has moved more than half the skin since the last build, when the
+    /// last position update recorded it; `None` after any other change (a separate check).
+    moved: Option<bool>,
     walls: Vec<u32>,
     wall_state: Vec<WallState>,
     pos0: Vec<Vec2>,
@@ -133,6 +137,7 @@ impl Simulation {
             permute_buffers: PermuteBuffers::default(),
             neighbours: NeighbourList::default(),
             built_at: Vec::with_capacity(n),
+            moved: None,
             walls: Vec::new(),
             wall_state: Vec::new(),
             pos0: vec![Vec2::zeros(); n],
@@ -161,6 +166,7 @@ impl Simulation {
     /// Mutable access to the particles, for scenes that prescribe a state between steps.
     /// Changing positions is safe: the neighbour list is checked before every evaluation.
     pub fn particles_mut(&mut self) -> &mut Particles {
+        self.moved = None;
         &mut self.particles
     }
 
@@ -350,19 +356,26 @@ impl Simulation {
     }
 
     fn check_and_rebuild(&mut self, may_reorder: bool) {
-        let half_skin2 = (0.5 * self.skin()).powi(2);
-        let moved = self
-            .particles
-            .pos
-            .par_iter()
-            .zip(self.built_at.par_iter())
-            .with_min_len(4096)
-            .any(|(p, b)| {
-                (p - b).norm_squared() > half_skin2 || !(p.x.is_finite() && p.y.is_finite())
-            });
+        let moved = match self.moved {
+            Some(m) => m,
+            None => {
+                let half_skin2 = self.half_skin2();
+                self.particles
+                    .pos
+                    .par_iter()
+                    .zip(self.built_at.par_iter())
+                    .with_min_len(4096)
+                    .any(|(p, b)| moved_too_far(*p, *b, half_skin2))
+            }
+        };
         if moved {
             self.rebuild_neighbours(may_reorder);
         }
+    }
+
+    /// (half the skin)^2 (m^2): the displacement since the last build that calls a rebuild.
+    fn half_skin2(&self) -> f64 {
+        (0.5 * self.skin()).powi(2)
     }
 
     fn rebuild_neighbours(&mut self, may_reorder: bool) {
@@ -378,6 +391,7 @@ impl Simulation {
             .build(&self.particles.pos, radius, &mut self.neighbours);
         self.built_at.clear();
         self.built_at.extend_from_slice(&self.particles.pos);
+        self.moved = Some(false);
         self.walls.clear();
         self.walls.extend(
             (0..self.particles.len() as u32)
@@ -479,11 +493,14 @@ impl Simulation {
 
     /// q = q^n + dt/2 rate; positions move with the (corrected) velocity plus XSPH. The
     /// predictor first saves the state q^n it starts from (for the corrector and Eq. 46-47).
+    /// Records whether a particle has moved too far from where the list was built.
     fn advance_half(&mut self, dt: f64, corrector: bool) {
         let half = 0.5 * dt;
         let (rho0, c0) = (self.physics.rho0, self.physics.c0);
+        let half_skin2 = self.half_skin2();
         let p = &mut self.particles;
-        p.pos
+        let moved = p
+            .pos
             .par_iter_mut()
             .zip(p.vel.par_iter_mut())
             .zip(p.rho.par_iter_mut())
@@ -496,13 +513,14 @@ impl Simulation {
                     .zip(self.vel0.par_iter_mut())
                     .zip(self.rho0.par_iter_mut()),
             )
+            .zip(self.built_at.par_iter())
             .with_min_len(4096)
-            .for_each(|((((((x, u), r), pr), k), rt), ((x0, u0), r0))| {
+            .map(|(((((((x, u), r), pr), k), rt), ((x0, u0), r0)), b)| {
                 if !corrector {
                     (*x0, *u0, *r0) = (*x, *u, *r);
                 }
                 if *k != Kind::Fluid {
-                    return;
+                    return moved_too_far(*x, *b, half_skin2);
                 }
                 // Predictor: r^{n+1/2} = r^n + dt/2 u^n; corrector: with the corrected u^{n+1/2}.
                 let u_move = if corrector { *u0 + rt.acc * half } else { *u0 };
@@ -510,14 +528,20 @@ impl Simulation {
                 *u = *u0 + rt.acc * half;
                 *r = *r0 + rt.drho * half;
                 *pr = fluid::pressure(*r, rho0, c0);
-            });
+                moved_too_far(*x, *b, half_skin2)
+            })
+            .reduce(|| false, |a, b| a | b);
+        self.moved = Some(moved);
     }
 
-    /// q^{n+1} = 2 q^{n+1/2} - q^n (Eq. 46-47).
+    /// q^{n+1} = 2 q^{n+1/2} - q^n (Eq. 46-47). Records whether a particle has moved too far
+    /// from where the list was built.
     fn finish_step(&mut self) {
         let (rho0, c0) = (self.physics.rho0, self.physics.c0);
+        let half_skin2 = self.half_skin2();
         let p = &mut self.particles;
-        p.pos
+        let moved = p
+            .pos
             .par_iter_mut()
             .zip(p.vel.par_iter_mut())
             .zip(p.rho.par_iter_mut())
@@ -529,17 +553,27 @@ impl Simulation {
                     .zip(self.vel0.par_iter())
                     .zip(self.rho0.par_iter()),
             )
+            .zip(self.built_at.par_iter())
             .with_min_len(4096)
-            .for_each(|(((((x, u), r), pr), k), ((x0, u0), r0))| {
-                if *k != Kind::Fluid {
-                    return;
+            .map(|((((((x, u), r), pr), k), ((x0, u0), r0)), b)| {
+                if *k == Kind::Fluid {
+                    *x = 2.0 * *x - *x0;
+                    *u = 2.0 * *u - *u0;
+                    *r = 2.0 * *r - *r0;
+                    *pr = fluid::pressure(*r, rho0, c0);
                 }
-                *x = 2.0 * *x - *x0;
-                *u = 2.0 * *u - *u0;
-                *r = 2.0 * *r - *r0;
-                *pr = fluid::pressure(*r, rho0, c0);
-            });
+                moved_too_far(*x, *b, half_skin2)
+            })
+            .reduce(|| false, |a, b| a | b);
+        self.moved = Some(moved);
     }
+}
+
+/// True when `x` is more than half the skin (`half_skin2` its square) from `built_at`, or not
+/// finite: the neighbour list must be rebuilt.
+#[inline]
+fn moved_too_far(x: Vec2, built_at: Vec2, half_skin2: f64) -> bool {
+    (x - built_at).norm_squared() > half_skin2 || !(x.x.is_finite() && x.y.is_finite())
 }
 
 fn validate(particles: &Particles, physics: &Physics) -> Result<(), SimulationError> {

@@ -359,3 +359,40 @@ fn fused_fluid_and_moments_pass_equals_the_separate_passes() {
         assert!(m1.iter().any(|m| m.grad_c.norm() > 0.2 / ph.h()));
     }
 }
+
+/// The steps record whether a particle has left its half skin as they move the particles; a
+/// change made through `particles_mut` is checked afresh, so moving one particle far away
+/// between steps rebuilds the list and gives it its new neighbours.
+#[test]
+fn a_change_through_particles_mut_rebuilds_the_neighbour_list() {
+    let (p, ph) = dam_break(0.01);
+    let mut sim = Simulation::new(p, ph).unwrap();
+    sim.step().unwrap();
+    let before = sim.counters().rebuilds;
+    sim.compute_rates();
+    assert_eq!(sim.counters().rebuilds, before, "nothing moved: no rebuild");
+    let i = (0..sim.particles().len())
+        .find(|&i| sim.particles().kind[i] == Kind::Fluid)
+        .unwrap();
+    // Into the column, 0.1 m (10 dx) above where it was.
+    let target = sim.particles().pos[i] + Vec2::new(0.0, 0.1);
+    sim.particles_mut().pos[i] = target;
+    sim.compute_rates();
+    assert_eq!(sim.counters().rebuilds, before + 1);
+    let pos = &sim.particles().pos;
+    let support2 = sim.kernel().support().powi(2);
+    let mut expected: Vec<u32> = (0..pos.len() as u32)
+        .filter(|&j| j as usize != i && (pos[j as usize] - target).norm_squared() < support2)
+        .collect();
+    let mut got: Vec<u32> = sim
+        .neighbours()
+        .of(i)
+        .iter()
+        .copied()
+        .filter(|&j| (pos[j as usize] - target).norm_squared() < support2)
+        .collect();
+    expected.sort_unstable();
+    got.sort_unstable();
+    assert!(expected.len() > 10, "{} neighbours", expected.len());
+    assert_eq!(got, expected);
+}
