@@ -6,8 +6,8 @@
 //! cell), so that every sum over neighbours is evaluated in the same order whatever the
 //! number of threads. The three cells of a row are contiguous in the sorted order, and the
 //! grid keeps a copy of the positions in that order, so the candidates of a row are one
-//! contiguous stream. The list is built in parallel chunks whose results are copied, in
-//! parallel, to their places in chunk order. [`brute_force`] is the O(n^2) oracle the tests
+//! contiguous stream. The list is stored in blocks of consecutive particles, each built by
+//! one parallel task into its own arrays. [`brute_force`] is the O(n^2) oracle the tests
 //! compare against.
 
 use rayon::prelude::*;

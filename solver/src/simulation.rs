@@ -519,15 +519,15 @@ impl Simulation {
                 if !corrector {
                     (*x0, *u0, *r0) = (*x, *u, *r);
                 }
-                if *k != Kind::Fluid {
-                    return moved_too_far(*x, *b, half_skin2);
+                if *k == Kind::Fluid {
+                    // Predictor: r^{n+1/2} = r^n + dt/2 u^n; corrector: with the corrected
+                    // u^{n+1/2}.
+                    let u_move = if corrector { *u0 + rt.acc * half } else { *u0 };
+                    *x = *x0 + (u_move + rt.xsph) * half;
+                    *u = *u0 + rt.acc * half;
+                    *r = *r0 + rt.drho * half;
+                    *pr = fluid::pressure(*r, rho0, c0);
                 }
-                // Predictor: r^{n+1/2} = r^n + dt/2 u^n; corrector: with the corrected u^{n+1/2}.
-                let u_move = if corrector { *u0 + rt.acc * half } else { *u0 };
-                *x = *x0 + (u_move + rt.xsph) * half;
-                *u = *u0 + rt.acc * half;
-                *r = *r0 + rt.drho * half;
-                *pr = fluid::pressure(*r, rho0, c0);
                 moved_too_far(*x, *b, half_skin2)
             })
             .reduce(|| false, |a, b| a | b);
