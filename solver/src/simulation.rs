@@ -104,6 +104,9 @@ pub struct Simulation {
     /// Whether some particle has moved more than half the skin since the last build, when the
     /// last position update recorded it; `None` after any other change (a separate check).
     moved: Option<bool>,
+    /// What the step end found while it updated every particle (finiteness, the lowest fluid
+    /// density, the largest density error); `None` after any other change to the particles.
+    summary: Option<StateSummary>,
     walls: Vec<u32>,
     wall_state: Vec<WallState>,
     pos0: Vec<Vec2>,
@@ -138,6 +141,7 @@ impl Simulation {
             neighbours: NeighbourList::default(),
             built_at: Vec::with_capacity(n),
             moved: None,
+            summary: None,
             walls: Vec::new(),
             wall_state: Vec::new(),
             pos0: vec![Vec2::zeros(); n],
@@ -167,6 +171,7 @@ impl Simulation {
     /// Changing positions is safe: the neighbour list is checked before every evaluation.
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.moved = None;
+        self.summary = None;
         &mut self.particles
     }
 
@@ -239,13 +244,16 @@ impl Simulation {
 
     /// The time step Eq. (48) allows now, and which limit sets it.
     pub fn stable_dt(&self) -> (f64, DtLimit) {
-        let rho_min = self
-            .particles
-            .rho
-            .iter()
-            .zip(&self.particles.kind)
-            .filter(|(_, k)| **k == Kind::Fluid)
-            .fold(f64::INFINITY, |a, (r, _)| a.min(*r));
+        let rho_min = match self.summary {
+            Some(s) => s.rho_min,
+            None => self
+                .particles
+                .rho
+                .iter()
+                .zip(&self.particles.kind)
+                .filter(|(_, k)| **k == Kind::Fluid)
+                .fold(f64::INFINITY, |a, (r, _)| a.min(*r)),
+        };
         let bounds = StepBounds {
             rho_min: if rho_min.is_finite() {
                 rho_min
@@ -288,15 +296,13 @@ impl Simulation {
         // Predictor (Eq. 44), with the rates at t^n; it saves q^n as it goes.
         self.evaluate_rates();
         let t = Instant::now();
-        self.advance_half(dt, false);
+        self.predict(dt);
         self.phases.integrate += t.elapsed();
-        // Corrector (Eq. 45), with the rates at t^{n+1/2}.
+        // Corrector (Eq. 45), with the rates at t^{n+1/2}, and the step end (Eq. 46-47).
         self.ensure_neighbours(false);
         self.evaluate_rates();
         let t = Instant::now();
-        self.advance_half(dt, true);
-        // Step end (Eq. 46-47).
-        self.finish_step();
+        self.correct_and_finish(dt);
         self.phases.integrate += t.elapsed();
 
         self.time += dt;
@@ -316,9 +322,14 @@ impl Simulation {
     }
 
     /// Checks the state: non-finite values, then the density error limit.
+    /// After a step the step end's summary answers both in the common case (all finite, the
+    /// error under the limit); only a failure, or a state changed since, searches the particles.
     pub fn check(&self) -> Result<(), SimulationError> {
         let p = &self.particles;
-        if let Some((index, quantity)) = monitor::first_non_finite(p) {
+        let summary = self.summary;
+        if !summary.is_some_and(|s| s.finite)
+            && let Some((index, quantity)) = monitor::first_non_finite(p)
+        {
             return Err(SimulationError::NonFinite {
                 step: self.counters.steps,
                 time: self.time,
@@ -329,6 +340,7 @@ impl Simulation {
             });
         }
         if let Some(limit) = self.physics.density_error_limit
+            && !summary.is_some_and(|s| s.max_density_error <= limit)
             && let Some((index, value)) = monitor::max_density_error(p, self.physics.rho0)
             && value > limit
         {
@@ -491,10 +503,10 @@ impl Simulation {
         }
     }
 
-    /// q = q^n + dt/2 rate; positions move with the (corrected) velocity plus XSPH. The
-    /// predictor first saves the state q^n it starts from (for the corrector and Eq. 46-47).
-    /// Records whether a particle has moved too far from where the list was built.
-    fn advance_half(&mut self, dt: f64, corrector: bool) {
+    /// Predictor (Eq. 44): q^{n+1/2} = q^n + dt/2 rate(q^n); positions move with u^n plus
+    /// XSPH. It first saves the state q^n it starts from (for the corrector and Eq. 46-47), and
+    /// records whether a particle has moved too far from where the list was built.
+    fn predict(&mut self, dt: f64) {
         let half = 0.5 * dt;
         let (rho0, c0) = (self.physics.rho0, self.physics.c0);
         let half_skin2 = self.half_skin2();
@@ -516,14 +528,9 @@ impl Simulation {
             .zip(self.built_at.par_iter())
             .with_min_len(4096)
             .map(|(((((((x, u), r), pr), k), rt), ((x0, u0), r0)), b)| {
-                if !corrector {
-                    (*x0, *u0, *r0) = (*x, *u, *r);
-                }
+                (*x0, *u0, *r0) = (*x, *u, *r);
                 if *k == Kind::Fluid {
-                    // Predictor: r^{n+1/2} = r^n + dt/2 u^n; corrector: with the corrected
-                    // u^{n+1/2}.
-                    let u_move = if corrector { *u0 + rt.acc * half } else { *u0 };
-                    *x = *x0 + (u_move + rt.xsph) * half;
+                    *x = *x0 + (*u0 + rt.xsph) * half;
                     *u = *u0 + rt.acc * half;
                     *r = *r0 + rt.drho * half;
                     *pr = fluid::pressure(*r, rho0, c0);
@@ -532,21 +539,28 @@ impl Simulation {
             })
             .reduce(|| false, |a, b| a | b);
         self.moved = Some(moved);
+        self.summary = None;
     }
 
-    /// q^{n+1} = 2 q^{n+1/2} - q^n (Eq. 46-47). Records whether a particle has moved too far
-    /// from where the list was built.
-    fn finish_step(&mut self) {
+    /// Corrector (Eq. 45) and step end (Eq. 46-47) in one loop: q^{n+1/2} = q^n + dt/2
+    /// rate(q^{n+1/2}), positions moving with the corrected u^{n+1/2} plus XSPH, then
+    /// q^{n+1} = 2 q^{n+1/2} - q^n. Records, as reductions in the same loop, whether a particle
+    /// has moved too far from where the list was built, and the state's summary (finiteness,
+    /// lowest fluid density, largest density error) that the time step and the check after the
+    /// step read instead of passes of their own.
+    fn correct_and_finish(&mut self, dt: f64) {
+        let half = 0.5 * dt;
         let (rho0, c0) = (self.physics.rho0, self.physics.c0);
         let half_skin2 = self.half_skin2();
         let p = &mut self.particles;
-        let moved = p
+        let (moved, summary) = p
             .pos
             .par_iter_mut()
             .zip(p.vel.par_iter_mut())
             .zip(p.rho.par_iter_mut())
             .zip(p.pressure.par_iter_mut())
             .zip(p.kind.par_iter())
+            .zip(self.rates.par_iter())
             .zip(
                 self.pos0
                     .par_iter()
@@ -555,17 +569,69 @@ impl Simulation {
             )
             .zip(self.built_at.par_iter())
             .with_min_len(4096)
-            .map(|((((((x, u), r), pr), k), ((x0, u0), r0)), b)| {
+            .map(|(((((((x, u), r), pr), k), rt), ((x0, u0), r0)), b)| {
+                let mut s = StateSummary::EMPTY;
                 if *k == Kind::Fluid {
-                    *x = 2.0 * *x - *x0;
-                    *u = 2.0 * *u - *u0;
-                    *r = 2.0 * *r - *r0;
+                    let u_half = *u0 + rt.acc * half;
+                    let x_half = *x0 + (u_half + rt.xsph) * half;
+                    let r_half = *r0 + rt.drho * half;
+                    *x = 2.0 * x_half - *x0;
+                    *u = 2.0 * u_half - *u0;
+                    *r = 2.0 * r_half - *r0;
                     *pr = fluid::pressure(*r, rho0, c0);
+                    s = StateSummary::of_fluid(*x, *u, *r, rho0);
                 }
-                moved_too_far(*x, *b, half_skin2)
+                (moved_too_far(*x, *b, half_skin2), s)
             })
-            .reduce(|| false, |a, b| a | b);
+            .reduce(
+                || (false, StateSummary::EMPTY),
+                |a, b| (a.0 | b.0, a.1.merge(b.1)),
+            );
         self.moved = Some(moved);
+        self.summary = Some(summary);
+    }
+}
+
+/// What the step end records of the fluid state as it updates it. Every field is a reduction
+/// that does not depend on the order (and, or, min, max), so it does not depend on the split.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StateSummary {
+    /// Every fluid position, velocity and density is finite. (The temperature is not stepped
+    /// yet; a change through [`Simulation::particles_mut`] drops the summary.)
+    finite: bool,
+    /// The lowest fluid density (kg/m^3), for the time step.
+    rho_min: f64,
+    /// The largest |rho - rho0| / rho0 over fluid particles (NaN-free when `finite`).
+    max_density_error: f64,
+}
+
+impl StateSummary {
+    const EMPTY: Self = Self {
+        finite: true,
+        rho_min: f64::INFINITY,
+        max_density_error: 0.0,
+    };
+
+    #[inline]
+    fn of_fluid(x: Vec2, u: Vec2, rho: f64, rho0: f64) -> Self {
+        Self {
+            finite: x.x.is_finite()
+                && x.y.is_finite()
+                && u.x.is_finite()
+                && u.y.is_finite()
+                && rho.is_finite(),
+            rho_min: rho,
+            max_density_error: ((rho - rho0) / rho0).abs(),
+        }
+    }
+
+    #[inline]
+    fn merge(self, o: Self) -> Self {
+        Self {
+            finite: self.finite & o.finite,
+            rho_min: self.rho_min.min(o.rho_min),
+            max_density_error: self.max_density_error.max(o.max_density_error),
+        }
     }
 }
 
