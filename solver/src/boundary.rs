@@ -44,7 +44,7 @@ pub fn extrapolate<K: SphKernel>(
     let support2 = kernel.support() * kernel.support();
     out.par_iter_mut()
         .zip(walls.par_iter())
-        .with_min_len(256)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(o, &w)| {
             let w = w as usize;
             let rw = particles.pos[w];

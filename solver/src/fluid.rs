@@ -129,7 +129,7 @@ pub fn pack(particles: &Particles, out: &mut Vec<FluidPoint>) {
     out.resize(particles.len(), FluidPoint::default());
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(4096)
+        .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
             let rho = particles.rho[i];
             *o = FluidPoint {
@@ -372,13 +372,13 @@ fn rates_pass<
             .zip(moments.par_iter_mut())
             .zip(pass.points.par_iter())
             .enumerate()
-            .with_min_len(512)
+            .with_min_len(crate::PAIR_LOOP_MIN_LEN)
             .for_each(|(i, ((o, m), pi))| (*o, *m) = particle(i, pi));
     } else {
         out.par_iter_mut()
             .zip(pass.points.par_iter())
             .enumerate()
-            .with_min_len(512)
+            .with_min_len(crate::PAIR_LOOP_MIN_LEN)
             .for_each(|(i, (o, pi))| *o = particle(i, pi).0);
     }
 }

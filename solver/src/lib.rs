@@ -32,5 +32,17 @@ pub use particles::{Kind, Particles};
 pub use physics::Physics;
 pub use simulation::{Simulation, StepInfo};
 
+/// The smallest piece of a parallel loop over particles whose body gathers over the neighbours
+/// (tens of nanoseconds per particle and more). Fine pieces keep the threads' shares even to the
+/// loop's end, so that neither thread waits long for the other, and falls asleep (a wake-up costs
+/// tens of microseconds under a hypervisor). Measured: 64 against 512 made the 2-thread dam
+/// break of 12 150 particles 9 % faster; 32 and 128 were no better than 64.
+pub(crate) const PAIR_LOOP_MIN_LEN: usize = 64;
+
+/// The smallest piece of a parallel loop whose body touches one particle (a few nanoseconds):
+/// large enough that the split costs little against the work, small enough to balance. 1024
+/// against 4096: 3 % faster at 12 150 particles on 2 threads; 256 was slower than 1024.
+pub(crate) const ELEMENT_LOOP_MIN_LEN: usize = 1024;
+
 /// The solver's version (recorded in every report's `params.json`).
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -376,7 +376,7 @@ impl Simulation {
                     .pos
                     .par_iter()
                     .zip(self.built_at.par_iter())
-                    .with_min_len(4096)
+                    .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
                     .any(|(p, b)| moved_too_far(*p, *b, half_skin2))
             }
         };
@@ -478,7 +478,7 @@ impl Simulation {
                     .par_iter_mut()
                     .zip(self.body_acc.par_iter())
                     .zip(self.particles.kind.par_iter())
-                    .with_min_len(4096)
+                    .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
                     .for_each(|((r, b), k)| {
                         if *k == Kind::Fluid {
                             r.acc += *b;
@@ -526,7 +526,7 @@ impl Simulation {
                     .zip(self.rho0.par_iter_mut()),
             )
             .zip(self.built_at.par_iter())
-            .with_min_len(4096)
+            .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
             .map(|(((((((x, u), r), pr), k), rt), ((x0, u0), r0)), b)| {
                 (*x0, *u0, *r0) = (*x, *u, *r);
                 if *k == Kind::Fluid {
@@ -568,7 +568,7 @@ impl Simulation {
                     .zip(self.rho0.par_iter()),
             )
             .zip(self.built_at.par_iter())
-            .with_min_len(4096)
+            .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
             .map(|(((((((x, u), r), pr), k), rt), ((x0, u0), r0)), b)| {
                 let mut s = StateSummary::EMPTY;
                 if *k == Kind::Fluid {

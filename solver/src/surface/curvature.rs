@@ -276,7 +276,7 @@ pub fn unit_normals(moments: &[Moments], cutoff: f64, out: &mut Vec<Vec2>) {
     out.resize(moments.len(), Vec2::zeros());
     out.par_iter_mut()
         .zip(moments.par_iter())
-        .with_min_len(1024)
+        .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
         .for_each(|(n, m)| *n = m.normal(cutoff));
 }
 
@@ -293,7 +293,7 @@ pub fn curvature<K: SphKernel>(
     let surface_only = |out: &mut Vec<Curvature>, f: &(dyn Fn(usize) -> Curvature + Sync)| {
         out.par_iter_mut()
             .enumerate()
-            .with_min_len(512)
+            .with_min_len(crate::PAIR_LOOP_MIN_LEN)
             .for_each(|(i, o)| {
                 *o = if p.kind[i] == Kind::Fluid && input.class[i] == SurfaceClass::Surface {
                     f(i)
@@ -347,7 +347,7 @@ fn plain<K: SphKernel>(kernel: &K, input: &SurfaceInputs<'_>, out: &mut [Curvatu
     let support2 = kernel.support() * kernel.support();
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
             let ni = input.normal[i];
             if p.kind[i] != Kind::Fluid || ni == Vec2::zeros() {
@@ -404,7 +404,7 @@ fn filtered_divergence<K: SphKernel>(
     let w0 = kernel.w(0.0);
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
             let ni = input.normal[i];
             if !reliable(input, i, cutoff) || ni == Vec2::zeros() {
@@ -488,7 +488,7 @@ fn ccsf<K: SphKernel>(
     normals
         .par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, n)| {
             *n = Vec2::zeros();
             if p.kind[i] != Kind::Fluid {
@@ -526,7 +526,7 @@ fn ccsf<K: SphKernel>(
     let normals = &normals;
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
             let ni = normals[i];
             if ni == Vec2::zeros() {

@@ -97,7 +97,7 @@ pub fn detect_with<K: SphKernel>(
     out.resize(p.len(), SurfaceClass::Inner);
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
             *o = if p.kind[i] == Kind::Fluid
                 && is_surface(
@@ -121,7 +121,7 @@ pub fn detect_with<K: SphKernel>(
     let surface = &*scratch;
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
             if *o == SurfaceClass::Inner && p.kind[i] == Kind::Fluid {
                 let ri = p.pos[i];

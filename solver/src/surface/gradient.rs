@@ -181,7 +181,7 @@ pub fn surface_gradient<K: SphKernel>(
     let surface_only = scheme.needs_detection();
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
             *o = if p.kind[i] != Kind::Fluid
                 || (surface_only && input.class[i] != SurfaceClass::Surface)
@@ -378,7 +378,7 @@ pub fn extend_to_band<K: SphKernel>(
     let surface = &*scratch;
     grad.par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, g)| {
             if p.kind[i] != Kind::Fluid || input.class[i] != SurfaceClass::Transitional {
                 return;

@@ -85,7 +85,7 @@ pub fn add_marangoni(
     }
     acc.par_iter_mut()
         .enumerate()
-        .with_min_len(1024)
+        .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
         .for_each(|(i, a)| {
             if p.kind[i] != Kind::Fluid || grad_t[i] == Vec2::zeros() {
                 return;

@@ -131,7 +131,7 @@ pub fn moments_of_points<K: SphKernel>(
     out.par_iter_mut()
         .zip(points.par_iter())
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, (o, pi))| {
             if pi.fluid == 0.0 {
                 *o = Moments::default();

@@ -102,7 +102,7 @@ pub fn add_recoil(
 ) {
     acc.par_iter_mut()
         .enumerate()
-        .with_min_len(1024)
+        .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
         .for_each(|(i, a)| {
             if p.kind[i] != Kind::Fluid || normal[i] == Vec2::zeros() {
                 return;

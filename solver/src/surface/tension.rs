@@ -52,7 +52,7 @@ pub fn surface_delta(
     out.resize(p.len(), 0.0);
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(1024)
+        .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
         .for_each(|(i, d)| {
             *d = if p.kind[i] != Kind::Fluid {
                 0.0
@@ -117,7 +117,7 @@ pub fn extend_to_band<K: crate::kernel::SphKernel>(
     curvature
         .par_iter_mut()
         .enumerate()
-        .with_min_len(512)
+        .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, c)| {
             if p.kind[i] != Kind::Fluid || input.class[i] != SurfaceClass::Transitional {
                 return;
@@ -169,7 +169,7 @@ pub fn add_tension(
     let temperature = p.temperature.as_deref();
     acc.par_iter_mut()
         .enumerate()
-        .with_min_len(1024)
+        .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
         .for_each(|(i, a)| {
             if p.kind[i] != Kind::Fluid || curvature[i].kappa == 0.0 || delta[i] == 0.0 {
                 return;
