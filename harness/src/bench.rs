@@ -3,8 +3,14 @@
 //! thread counts, written to `performance.csv`:
 //! `case,particles,steps,rebuilds,threads,wall_time_s,particle_steps_per_s,bytes_per_particle`.
 //!
-//! Each configuration is run `repeats` times after a few warm-up steps; the row holds the
-//! median wall time. `rebuilds` counts the neighbour-list rebuilds inside the timed steps (a
+//! Each configuration is run after a few warm-up steps, at least `repeats` times and until its
+//! timed runs add up to `min_seconds` (at most `MAX_REPEATS` runs), so that the small sizes,
+//! whose runs last tens of milliseconds, get as many runs as it takes for a burst of load on a
+//! shared machine not to set the median; the row holds the median wall time. The runs of one
+//! thread count follow one another, as the steps of a long run do: when the thread counts took
+//! turns run by run, the 2-thread runs were 5-15 % slower on this machine (2 vCPUs under KVM;
+//! a vCPU left idle through a 1-thread run wakes slower at first), which a user's long run does
+//! not see. `rebuilds` counts the neighbour-list rebuilds inside the timed steps (a
 //! scene that starts at rest, like the dam break, may have none there, while a developed
 //! flow rebuilds every few steps; `neighbours/rebuild` of the criterion benches prices one).
 //! `bytes_per_particle` is the heap memory the simulation holds (particles, neighbour lists,
@@ -67,8 +73,10 @@ pub struct BenchOptions {
     pub steps: u64,
     /// Warm-up steps before timing (the first neighbour build, page faults).
     pub warmup: u64,
-    /// Repeats; the median is kept.
+    /// Least number of repeats; the median is kept.
     pub repeats: usize,
+    /// Repeats continue until the timed runs of a configuration add up to this (s).
+    pub min_seconds: f64,
     /// Thread counts to measure.
     pub threads: Vec<usize>,
     /// Approximate fluid particle counts.
@@ -81,6 +89,7 @@ impl Default for BenchOptions {
             steps: 20,
             warmup: 3,
             repeats: 3,
+            min_seconds: 1.0,
             threads: vec![1, 2],
             sizes: vec![10_000, 40_000, 160_000, 400_000],
         }
@@ -121,59 +130,85 @@ fn median(mut v: Vec<Duration>) -> Duration {
     v[v.len() / 2]
 }
 
-/// Times one configuration.
+/// The most runs of one configuration.
+pub const MAX_REPEATS: usize = 31;
+
+/// One timed run: its wall time, and what the simulation reports after it.
+struct Run {
+    time: Duration,
+    particles: usize,
+    bytes: usize,
+    rebuilds: u64,
+    phases: Vec<(&'static str, f64)>,
+}
+
+fn run_once(case: &str, build: Builder, n: usize, opts: &BenchOptions) -> anyhow::Result<Run> {
+    let (p, ph) = build(n);
+    let mut sim = Simulation::new(p, ph).with_context(|| format!("building {case}"))?;
+    for _ in 0..opts.warmup {
+        sim.step().with_context(|| format!("{case} warm-up"))?;
+    }
+    let before = sim.phase_times().entries();
+    let rebuilds_before = sim.counters().rebuilds;
+    let t0 = Instant::now();
+    for _ in 0..opts.steps {
+        sim.step().with_context(|| format!("{case} timed steps"))?;
+    }
+    let time = t0.elapsed();
+    let phases = sim
+        .phase_times()
+        .entries()
+        .iter()
+        .zip(before)
+        .map(|(a, b)| (a.0, a.1 - b.1))
+        .collect();
+    Ok(Run {
+        time,
+        particles: sim.particles().len(),
+        bytes: sim.heap_bytes(),
+        rebuilds: sim.counters().rebuilds - rebuilds_before,
+        phases,
+    })
+}
+
+/// Times one scene at one size on every thread count of `opts`: one row (and its phase rows,
+/// from the last run) per thread count.
 pub fn measure(
     case: &str,
     build: Builder,
     n: usize,
-    threads: usize,
     opts: &BenchOptions,
-) -> anyhow::Result<(BenchRow, Vec<PhaseRow>)> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()?;
-    pool.install(|| {
-        let mut times = Vec::new();
-        let mut particles = 0;
-        let mut bytes = 0;
-        let mut rebuilds = 0;
-        let mut phases = Vec::new();
-        for _ in 0..opts.repeats.max(1) {
-            let (p, ph) = build(n);
-            let mut sim = Simulation::new(p, ph).with_context(|| format!("building {case}"))?;
-            for _ in 0..opts.warmup {
-                sim.step().with_context(|| format!("{case} warm-up"))?;
-            }
-            let before = sim.phase_times().entries();
-            let rebuilds_before = sim.counters().rebuilds;
-            let t0 = Instant::now();
-            for _ in 0..opts.steps {
-                sim.step().with_context(|| format!("{case} timed steps"))?;
-            }
-            times.push(t0.elapsed());
-            rebuilds = sim.counters().rebuilds - rebuilds_before;
-            particles = sim.particles().len();
-            bytes = sim.heap_bytes();
-            let after = sim.phase_times().entries();
-            let spent: Vec<(&str, f64)> = after
-                .iter()
-                .zip(before)
-                .map(|(a, b)| (a.0, a.1 - b.1))
-                .collect();
-            let total: f64 = spent.iter().map(|s| s.1).sum();
-            phases = spent
-                .into_iter()
-                .map(|(phase, seconds)| PhaseRow {
-                    case: case.to_string(),
-                    particles,
-                    threads,
-                    phase: phase.to_string(),
-                    seconds,
-                    fraction: seconds / total.max(1e-300),
-                })
-                .collect();
+) -> anyhow::Result<Vec<(BenchRow, Vec<PhaseRow>)>> {
+    let mut rows = Vec::new();
+    for &threads in &opts.threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()?;
+        let mut runs: Vec<Run> = Vec::new();
+        let mut spent = Duration::ZERO;
+        while runs.len() < opts.repeats.max(1)
+            || (spent.as_secs_f64() < opts.min_seconds && runs.len() < MAX_REPEATS)
+        {
+            let run = pool.install(|| run_once(case, build, n, opts))?;
+            spent += run.time;
+            runs.push(run);
         }
-        let t = median(times).as_secs_f64();
+        let last = runs.last().expect("at least one run");
+        let (particles, bytes, rebuilds) = (last.particles, last.bytes, last.rebuilds);
+        let total: f64 = last.phases.iter().map(|s| s.1).sum();
+        let phases = last
+            .phases
+            .iter()
+            .map(|&(phase, seconds)| PhaseRow {
+                case: case.to_string(),
+                particles,
+                threads,
+                phase: phase.to_string(),
+                seconds,
+                fraction: seconds / total.max(1e-300),
+            })
+            .collect();
+        let t = median(runs.iter().map(|r| r.time).collect()).as_secs_f64();
         let row = BenchRow {
             case: case.to_string(),
             particles,
@@ -184,8 +219,9 @@ pub fn measure(
             particle_steps_per_s: particles as f64 * opts.steps as f64 / t,
             bytes_per_particle: bytes as f64 / particles as f64,
         };
-        Ok((row, phases))
-    })
+        rows.push((row, phases));
+    }
+    Ok(rows)
 }
 
 /// Runs every scene at every size and thread count and writes `out/performance.csv` and
@@ -195,8 +231,7 @@ pub fn run(out: &Path, opts: &BenchOptions) -> anyhow::Result<Vec<BenchRow>> {
     let mut phase_rows = Vec::new();
     for (case, build) in scenes() {
         for &n in &opts.sizes {
-            for &threads in &opts.threads {
-                let (row, phases) = measure(case, build, n, threads, opts)?;
+            for (row, phases) in measure(case, build, n, opts)? {
                 phase_rows.extend(phases);
                 println!(
                     "{:<26} {:>8} particles {:>2} threads {:>9.3e} particle-steps/s {:>6.0} B/particle",
@@ -347,6 +382,7 @@ mod tests {
             steps: 2,
             warmup: 1,
             repeats: 1,
+            min_seconds: 0.0,
             threads: vec![1],
             sizes: vec![1_000],
         };

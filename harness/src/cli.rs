@@ -59,9 +59,13 @@ pub struct BenchArgs {
     /// Timed steps per run.
     #[arg(long, default_value_t = 20)]
     pub steps: u64,
-    /// Repeats per configuration (the median is kept).
+    /// Least number of repeats per configuration (the median is kept).
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
+    /// Repeat until the timed runs of a configuration add up to this many seconds (at most 31
+    /// runs).
+    #[arg(long, default_value_t = 1.0)]
+    pub min_seconds: f64,
     /// Approximate fluid particle counts (comma-separated).
     #[arg(long, value_delimiter = ',', default_values_t = [10_000usize, 40_000, 160_000, 400_000])]
     pub sizes: Vec<usize>,
@@ -328,10 +332,17 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                     "bench: --sizes must be >= 100 particles, --steps and --repeats >= 1".into(),
                 ));
             }
+            if !(args.min_seconds >= 0.0 && args.min_seconds <= 600.0) {
+                return Err(HarnessError::Usage(format!(
+                    "bench: --min-seconds = {} must be in [0, 600] s",
+                    args.min_seconds
+                )));
+            }
             let opts = crate::bench::BenchOptions {
                 steps: args.steps,
                 warmup: 3,
                 repeats: args.repeats,
+                min_seconds: args.min_seconds,
                 threads,
                 sizes: args.sizes.clone(),
             };

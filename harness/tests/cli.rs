@@ -58,6 +58,11 @@ fn bad_input_exits_with_2_and_writes_nothing() {
         &["run", "hydrostatic", "--params", "/no/such/file.json"],
         &["/no/such/file.json"],
     );
+    assert_rejected(&["bench", "--sizes", "10"], &["--sizes", ">= 100"]);
+    assert_rejected(
+        &["bench", "--sizes", "1000", "--min-seconds=-1"],
+        &["--min-seconds", "[0, 600] s"],
+    );
 }
 
 #[test]
