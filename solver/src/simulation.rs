@@ -284,7 +284,14 @@ impl Simulation {
         self.step_with(dt, limit)
     }
 
+    /// Runs the step on a worker of the current rayon pool (the global pool when called from
+    /// outside every pool): a caller outside the pool hands the step over once, instead of
+    /// waiting for the workers at each of the step's parallel loops.
     fn step_with(&mut self, dt: f64, limit: DtLimit) -> Result<StepInfo, SimulationError> {
+        rayon::scope(|_| self.step_in_pool(dt, limit))
+    }
+
+    fn step_in_pool(&mut self, dt: f64, limit: DtLimit) -> Result<StepInfo, SimulationError> {
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(SimulationError::InvalidScene(format!(
                 "time step {dt:e} s is not positive and finite"
