@@ -10,7 +10,9 @@ use meltsph::fluid::{FluidTerms, Rates, fluid_rates, fluid_rates_and_moments, pa
 use meltsph::geometry::{lattice_block, lattice_disc, tank_walls};
 use meltsph::kernel::WendlandC2;
 use meltsph::neighbours::{CellList, NeighbourList};
-use meltsph::physics::{ArtificialViscosity, DensityDiffusion, TensileCorrection, Viscosity, Xsph};
+use meltsph::physics::{
+    ArtificialViscosity, Conduction, DensityDiffusion, Property, TensileCorrection, Viscosity, Xsph,
+};
 use meltsph::surface::curvature::{CurvatureOptions, curvature};
 use meltsph::surface::gradient::surface_gradient;
 use meltsph::surface::{
@@ -257,6 +259,62 @@ fn surface_passes(c: &mut Criterion) {
     g.finish();
 }
 
+/// Heat conduction (Eq. 40) on the tank with a temperature varying across it: packing the
+/// thermal records, and the pair loop with constant properties and with the piecewise-linear
+/// conductivity and heat capacity of Ti6Al4V (Table 3 of the paper, solid range). And a whole
+/// step of the tank with conduction on, against the step without (see `step/dam-break`).
+fn conduction(c: &mut Criterion) {
+    let mut g = c.benchmark_group("thermal");
+    let ti64 = Conduction {
+        conductivity: Property::piecewise(vec![
+            (300.0, 1.26 + 0.016 * 300.0),
+            (1268.0, 1.26 + 0.016 * 1268.0),
+        ])
+        .unwrap(),
+        heat_capacity: Property::piecewise(vec![
+            (300.0, 483.04 + 0.22 * 300.0),
+            (1268.0, 483.04 + 0.22 * 1268.0),
+        ])
+        .unwrap(),
+    };
+    for n in SIZES {
+        let (mut p, ph) = tank(n);
+        let x: Vec<f64> = p.pos.iter().map(|x| x.x).collect();
+        p.temperature = Some(x.iter().map(|x| 300.0 + 500.0 * x).collect());
+        let k = WendlandC2::new(ph.h());
+        let mut list = NeighbourList::default();
+        CellList::new().build(&p.pos, 2.2 * ph.h(), &mut list);
+        let mut points = Vec::new();
+        let mut out = Vec::new();
+        g.throughput(Throughput::Elements(p.len() as u64));
+        for (name, cond) in [
+            ("constant", Conduction::constant(20.0, 700.0)),
+            ("ti6al4v", ti64.clone()),
+        ] {
+            g.bench_function(BenchmarkId::new(format!("pack/{name}"), p.len()), |b| {
+                b.iter(|| meltsph::thermal::pack(black_box(&p), &cond, &mut points))
+            });
+            meltsph::thermal::pack(&p, &cond, &mut points);
+            g.bench_function(
+                BenchmarkId::new(format!("conduction/{name}"), p.len()),
+                |b| {
+                    b.iter(|| {
+                        meltsph::thermal::conduction_rates(&k, black_box(&points), &list, &mut out)
+                    })
+                },
+            );
+        }
+        let mut ph = ph;
+        ph.conduction = Some(ti64.clone());
+        let mut sim = Simulation::new(p, ph).unwrap();
+        g.bench_function(
+            BenchmarkId::new("step/dam-break+conduction", sim.particles().len()),
+            |b| b.iter(|| sim.step().unwrap()),
+        );
+    }
+    g.finish();
+}
+
 fn whole_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("step");
     g.sample_size(10);
@@ -284,6 +342,7 @@ criterion_group!(
     fluid_pass,
     fluid_terms,
     surface_passes,
+    conduction,
     whole_step
 );
 criterion_main!(benches);

@@ -5,7 +5,8 @@
 //! Two-dimensional, `f64`, SI units throughout. Each physical term lives in the module its
 //! name says, with the paper's equation numbers in the doc comments:
 //! [`kernel`], [`neighbours`], [`fluid`] (Eqs. 4-6), [`boundary`], [`integrate`] (Eqs. 44-48),
-//! [`surface`] (Section 2.3: detection, curvature, surface tension), [`monitor`]. A scene is a set of [`Particles`] and the [`Physics`] it switches on;
+//! [`surface`] (Section 2.3: detection, curvature, surface tension), [`thermal`] (Eqs. 39-40:
+//! conduction), [`monitor`]. A scene is a set of [`Particles`] and the [`Physics`] it switches on;
 //! [`Simulation`] advances it.
 
 pub mod boundary;
@@ -20,6 +21,7 @@ pub mod particles;
 pub mod physics;
 pub mod simulation;
 pub mod surface;
+pub mod thermal;
 
 /// A 2D vector (m, m/s, ... in SI units).
 pub type Vec2 = nalgebra::Vector2<f64>;

@@ -37,6 +37,9 @@ pub struct Physics {
     pub tensile_correction: Option<TensileCorrection>,
     /// Surface physics (detection, surface tension, ...), Section 2.3.
     pub surface: Option<SurfacePhysics>,
+    /// Heat conduction, Eq. (39)-(40) without the laser and the losses; `None` leaves the
+    /// temperature (if any) as the scene sets it.
+    pub conduction: Option<Conduction>,
     /// Time-step control (Eq. 48).
     pub time_step: TimeStepControl,
     /// Neighbour search settings.
@@ -61,6 +64,7 @@ impl Physics {
             xsph: None,
             tensile_correction: None,
             surface: None,
+            conduction: None,
             time_step: TimeStepControl::default(),
             neighbours: NeighbourSettings::default(),
             density_error_limit: None,
@@ -165,6 +169,93 @@ impl Default for TensileCorrection {
             eps: 0.2,
             exponent: 4,
         }
+    }
+}
+
+/// A material property as a piecewise-linear function of the temperature: linear between the
+/// nodes (T_k, v_k), constant beyond the first and the last (the form of the paper's Tables 3
+/// and 4, whose rows are linear in T over temperature ranges).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Property {
+    nodes: Vec<(f64, f64)>,
+}
+
+impl Property {
+    /// The same value at every temperature.
+    pub fn constant(value: f64) -> Self {
+        Self {
+            nodes: vec![(0.0, value)],
+        }
+    }
+
+    /// Linear between `nodes` (T in K, strictly ascending; finite values), constant outside.
+    pub fn piecewise(nodes: Vec<(f64, f64)>) -> Result<Self, String> {
+        if nodes.is_empty() {
+            return Err("a piecewise property needs at least one (T, value) node".into());
+        }
+        if nodes.iter().any(|(t, v)| !(t.is_finite() && v.is_finite())) {
+            return Err(format!("property nodes {nodes:?} must be finite"));
+        }
+        if nodes.windows(2).any(|w| !(w[1].0 > w[0].0)) {
+            return Err(format!(
+                "property nodes {nodes:?} must have strictly ascending temperatures"
+            ));
+        }
+        Ok(Self { nodes })
+    }
+
+    /// The value at temperature `t` (K).
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        let n = &self.nodes;
+        if n.len() == 1 || t <= n[0].0 {
+            return n[0].1;
+        }
+        let last = n[n.len() - 1];
+        if t >= last.0 {
+            return last.1;
+        }
+        // The segment [T_k, T_k+1] that holds t (few nodes: a linear scan).
+        let k = n.iter().position(|node| node.0 > t).unwrap_or(n.len()) - 1;
+        let ((t0, v0), (t1, v1)) = (n[k], n[k + 1]);
+        v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+    }
+
+    /// The smallest and the largest value at any temperature (at the nodes, the function being
+    /// piecewise linear).
+    pub fn range(&self) -> (f64, f64) {
+        self.nodes
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), n| {
+                (lo.min(n.1), hi.max(n.1))
+            })
+    }
+}
+
+/// Heat conduction by the SPH form of Eq. (40) (Cleary & Monaghan 1999) with the harmonic mean
+/// 4 k_i k_j / (k_i + k_j) of the conductivities. Fluid particles exchange heat; walls are
+/// adiabatic (they take no part in the sum and keep their temperature).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Conduction {
+    /// Thermal conductivity k(T) (W/(m K)), >= 0.
+    pub conductivity: Property,
+    /// Specific heat capacity c_p(T) (J/(kg K)), > 0.
+    pub heat_capacity: Property,
+}
+
+impl Conduction {
+    /// Constant conductivity `k` (W/(m K)) and heat capacity `cp` (J/(kg K)).
+    pub fn constant(k: f64, cp: f64) -> Self {
+        Self {
+            conductivity: Property::constant(k),
+            heat_capacity: Property::constant(cp),
+        }
+    }
+
+    /// An upper bound of the thermal diffusivity k / (rho c_p) (m^2/s) over every temperature,
+    /// for densities of at least `rho_min` (the thermal limit of Eq. 48).
+    pub fn max_diffusivity(&self, rho_min: f64) -> f64 {
+        self.conductivity.range().1 / (rho_min * self.heat_capacity.range().0)
     }
 }
 

@@ -9,8 +9,11 @@
 //! 3. surface: when surface physics is on, the pipeline of [`crate::surface`] gives each
 //!    particle a body acceleration (surface tension, ...);
 //! 4. rates: the fused fluid loop (continuity, momentum, XSPH, tensile correction);
-//! 5. predictor, a second evaluation at the half step, corrector and step end;
-//! 6. monitor: non-finite state or a density error above the scene's limit stops the run.
+//! 5. thermal: when conduction is on, dT/dt of Eq. (40) ([`crate::thermal`]);
+//! 6. predictor, a second evaluation at the half step, corrector and step end (the temperature
+//!    with the same scheme);
+//! 7. monitor: non-finite state or a density error above the scene's limit stops the run (the
+//!    step end's summary answers it without a pass of its own).
 //!
 //! Every buffer is allocated when the simulation is built; the step loop does not allocate
 //! (except when a neighbour list outgrows its capacity).
@@ -28,6 +31,7 @@ use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::{Kind, Particles, PermuteBuffers};
 use crate::physics::Physics;
 use crate::surface::SurfaceState;
+use crate::thermal::{self, ThermalPoint};
 use crate::with_kernel;
 
 /// What one step did.
@@ -67,6 +71,8 @@ pub struct PhaseTimes {
     /// The fused fluid pair loop, with pass 1 of the surface pipeline (the moments) when the
     /// scene has surface physics.
     pub fluid: Duration,
+    /// Heat conduction (Eq. 40): packing the thermal records and the pair loop.
+    pub thermal: Duration,
     /// Predictor, corrector and step end.
     pub integrate: Duration,
     /// Non-finite and density-error checks.
@@ -75,12 +81,13 @@ pub struct PhaseTimes {
 
 impl PhaseTimes {
     /// (name, seconds) of every phase, in step order.
-    pub fn entries(&self) -> [(&'static str, f64); 6] {
+    pub fn entries(&self) -> [(&'static str, f64); 7] {
         [
             ("neighbours", self.neighbours.as_secs_f64()),
             ("walls", self.walls.as_secs_f64()),
             ("surface", self.surface.as_secs_f64()),
             ("fluid", self.fluid.as_secs_f64()),
+            ("thermal", self.thermal.as_secs_f64()),
             ("integrate", self.integrate.as_secs_f64()),
             ("monitor", self.monitor.as_secs_f64()),
         ]
@@ -116,6 +123,10 @@ pub struct Simulation {
     points: Vec<FluidPoint>,
     surface: Option<SurfaceState>,
     body_acc: Vec<Vec2>,
+    thermal_points: Vec<ThermalPoint>,
+    /// dT/dt of every particle (K/s), when conduction is on.
+    temperature_rate: Vec<f64>,
+    temperature0: Vec<f64>,
     last: Option<StepInfo>,
 }
 
@@ -152,6 +163,13 @@ impl Simulation {
             surface: physics.surface.as_ref().map(|_| SurfaceState::default()),
             body_acc: if physics.surface.is_some() {
                 vec![Vec2::zeros(); n]
+            } else {
+                Vec::new()
+            },
+            thermal_points: Vec::new(),
+            temperature_rate: Vec::new(),
+            temperature0: if physics.conduction.is_some() {
+                vec![0.0; n]
             } else {
                 Vec::new()
             },
@@ -239,6 +257,8 @@ impl Simulation {
             + size_of::<WallState>() * self.wall_state.capacity()
             + 4 * self.walls.capacity()
             + v2 * self.body_acc.capacity()
+            + size_of::<ThermalPoint>() * self.thermal_points.capacity()
+            + 8 * (self.temperature_rate.capacity() + self.temperature0.capacity())
             + self.surface.as_ref().map_or(0, |s| s.heap_bytes())
     }
 
@@ -262,7 +282,11 @@ impl Simulation {
             },
             sigma_max: None,
             mu_max: self.physics.viscosity.as_ref().map(|v| v.max_mu()),
-            diffusivity_max: None,
+            diffusivity_max: self
+                .physics
+                .conduction
+                .as_ref()
+                .map(|c| c.max_diffusivity(rho_min)),
         };
         integrate::time_step(&self.physics, &bounds)
     }
@@ -508,6 +532,19 @@ impl Simulation {
                 self.phases.fluid += t.elapsed();
             }
         }
+        if let Some(conduction) = &physics.conduction {
+            let t = Instant::now();
+            thermal::pack(&self.particles, conduction, &mut self.thermal_points);
+            with_kernel!(self.kernel, |k| {
+                thermal::conduction_rates(
+                    &k,
+                    &self.thermal_points,
+                    &self.neighbours,
+                    &mut self.temperature_rate,
+                )
+            });
+            self.phases.thermal += t.elapsed();
+        }
     }
 
     /// Predictor (Eq. 44): q^{n+1/2} = q^n + dt/2 rate(q^n); positions move with u^n plus
@@ -545,6 +582,22 @@ impl Simulation {
                 moved_too_far(*x, *b, half_skin2)
             })
             .reduce(|| false, |a, b| a | b);
+        if self.physics.conduction.is_some()
+            && let Some(temperature) = &mut p.temperature
+        {
+            temperature
+                .par_iter_mut()
+                .zip(self.temperature0.par_iter_mut())
+                .zip(self.temperature_rate.par_iter())
+                .zip(p.kind.par_iter())
+                .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
+                .for_each(|(((t, t0), dt_dt), k)| {
+                    *t0 = *t;
+                    if *k == Kind::Fluid {
+                        *t = *t0 + dt_dt * half;
+                    }
+                });
+        }
         self.moved = Some(moved);
         self.summary = None;
     }
@@ -594,6 +647,27 @@ impl Simulation {
                 || (false, StateSummary::EMPTY),
                 |a, b| (a.0 | b.0, a.1.merge(b.1)),
             );
+        let mut summary = summary;
+        if self.physics.conduction.is_some()
+            && let Some(temperature) = &mut p.temperature
+        {
+            let finite = temperature
+                .par_iter_mut()
+                .zip(self.temperature0.par_iter())
+                .zip(self.temperature_rate.par_iter())
+                .zip(p.kind.par_iter())
+                .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
+                .map(|(((t, t0), dt_dt), k)| {
+                    if *k != Kind::Fluid {
+                        return true;
+                    }
+                    let t_half = *t0 + dt_dt * half;
+                    *t = 2.0 * t_half - *t0;
+                    t.is_finite()
+                })
+                .reduce(|| true, |a, b| a & b);
+            summary.finite &= finite;
+        }
         self.moved = Some(moved);
         self.summary = Some(summary);
     }
@@ -603,8 +677,9 @@ impl Simulation {
 /// that does not depend on the order (and, or, min, max), so it does not depend on the split.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct StateSummary {
-    /// Every fluid position, velocity and density is finite. (The temperature is not stepped
-    /// yet; a change through [`Simulation::particles_mut`] drops the summary.)
+    /// Every fluid position, velocity and density is finite, and the temperature when
+    /// conduction steps it. (Otherwise the temperature changes only through
+    /// [`Simulation::particles_mut`], which drops the summary.)
     finite: bool,
     /// The lowest fluid density (kg/m^3), for the time step.
     rho_min: f64,
@@ -680,6 +755,27 @@ fn validate(particles: &Particles, physics: &Physics) -> Result<(), SimulationEr
              particles have none (Particles::enable_temperature)"
                 .into(),
         );
+    }
+    if let Some(c) = &physics.conduction {
+        if particles.temperature.is_none() {
+            return bad(
+                "heat conduction steps the temperature, and the particles have none \
+                 (Particles::enable_temperature)"
+                    .into(),
+            );
+        }
+        let (k_min, _) = c.conductivity.range();
+        let (cp_min, _) = c.heat_capacity.range();
+        if !(k_min >= 0.0) {
+            return bad(format!(
+                "conductivity {k_min} W/(m K) somewhere in its table: it must be >= 0"
+            ));
+        }
+        if !(cp_min > 0.0) {
+            return bad(format!(
+                "heat capacity {cp_min} J/(kg K) somewhere in its table: it must be > 0"
+            ));
+        }
     }
     if particles.count(Kind::Fluid) == 0 {
         return bad("the scene has no fluid particle".into());

@@ -3,7 +3,9 @@
 //! determinism with the surface terms on.
 
 use meltsph::geometry::{lattice_block, tank_walls};
-use meltsph::physics::{DensityDiffusion, TensileCorrection, Viscosity, Xsph};
+use meltsph::physics::{
+    Conduction, DensityDiffusion, Property, TensileCorrection, Viscosity, Xsph,
+};
 use meltsph::surface::{CurvatureScheme, GradientScheme, Marangoni, SigmaModel, SurfacePhysics};
 use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, SimulationError, Vec2, observe};
 
@@ -289,6 +291,84 @@ fn surface_physics_is_bitwise_identical_on_one_and_two_threads() {
     }
     // The corners have started to round off.
     assert!(observe::max_speed(&a) > 1e-3, "{}", observe::max_speed(&a));
+}
+
+/// Conduction (Eq. 40) coupled with the Marangoni flow it drives: bitwise the same on 1 and 2
+/// threads, the thermal energy sum m c_p T conserved to round-off (adiabatic free surface,
+/// antisymmetric pair fluxes), and the temperature range narrowing as heat spreads.
+#[test]
+fn conduction_is_deterministic_and_conserves_thermal_energy() {
+    let cp = 700.0;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let (p, mut ph) = heated_droplet();
+            ph.conduction = Some(Conduction::constant(20.0, cp));
+            let mut sim = Simulation::new(p, ph).unwrap();
+            let e0 = meltsph::thermal::thermal_energy(sim.particles(), cp);
+            for _ in 0..150 {
+                sim.step().unwrap();
+            }
+            (sim.particles().clone(), e0)
+        })
+    };
+    let ((a, e0), (b, _)) = (run(1), run(2));
+    let (ta, tb) = (
+        a.temperature.as_ref().unwrap(),
+        b.temperature.as_ref().unwrap(),
+    );
+    for i in 0..a.len() {
+        assert_eq!(ta[i].to_bits(), tb[i].to_bits(), "T of {i}");
+        assert_eq!(a.pos[i].x.to_bits(), b.pos[i].x.to_bits(), "x of {i}");
+    }
+    let e1 = meltsph::thermal::thermal_energy(&a, cp);
+    // Against the energy above the coldest temperature, the part conduction moves.
+    let excess = e0 - a.mass.iter().sum::<f64>() * cp * 300.0;
+    assert!(
+        (e1 - e0).abs() < 1e-12 * excess,
+        "drift {} of {excess}",
+        e1 - e0
+    );
+    let (lo, hi) = ta
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), t| (l.min(*t), h.max(*t)));
+    // 300 + 2e4 * x over a 10 mm block: 300-500 K at the start.
+    assert!(lo > 300.0 + 1e-3 && hi < 500.0 - 1e-3, "{lo} - {hi}");
+}
+
+#[test]
+fn conduction_without_a_temperature_or_with_a_negative_conductivity_is_refused() {
+    let (mut p, mut ph) = heated_droplet();
+    ph.surface = None;
+    ph.conduction = Some(Conduction::constant(20.0, 700.0));
+    let cold = {
+        let mut q = p.clone();
+        q.temperature = None;
+        q
+    };
+    let err = Simulation::new(cold, ph.clone()).unwrap_err().to_string();
+    assert!(err.contains("enable_temperature"), "{err}");
+    ph.conduction = Some(Conduction {
+        conductivity: Property::piecewise(vec![(300.0, 5.0), (900.0, -1.0)]).unwrap(),
+        heat_capacity: Property::constant(700.0),
+    });
+    let err = Simulation::new(p.clone(), ph.clone())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("conductivity -1 W/(m K)") && err.contains(">= 0"),
+        "{err}"
+    );
+    ph.conduction = Some(Conduction::constant(20.0, 0.0));
+    p.temperature.as_mut().unwrap()[0] = 400.0;
+    let err = Simulation::new(p, ph).unwrap_err().to_string();
+    assert!(
+        err.contains("heat capacity 0 J/(kg K)") && err.contains("> 0"),
+        "{err}"
+    );
 }
 
 /// The fused pass gives the rates of `fluid_rates` and the moments of `surface::moments`,

@@ -1,7 +1,7 @@
 //! The step loop allocates nothing once its buffers have grown: after a warm-up, steps of the
 //! dam break (walls, the fluid core), of the square droplet (the surface pipeline with the
 //! geometric curvature) and of a heated droplet (geometric-fit curvature with the band delta,
-//! the Marangoni force of the interpolation gradient) make no heap allocation, neighbour-list
+//! the Marangoni force of the interpolation gradient, heat conduction) make no heap allocation, neighbour-list
 //! rebuilds and a re-ordering of the particles by cell included.
 //!
 //! `allocation_counter::measure` counts the allocations of the calling thread; the steps run
@@ -9,6 +9,7 @@
 //! code paths are the same with more threads).
 
 use harness::bench::{dam_break_scene, square_droplet_scene};
+use meltsph::physics::Conduction;
 use meltsph::surface::{CurvatureScheme, GradientScheme, Marangoni, SigmaModel, SurfacePhysics};
 use meltsph::{Particles, Physics, Simulation};
 
@@ -67,5 +68,6 @@ fn heated_droplet_steps_allocate_nothing() {
     };
     surface.marangoni = Some(Marangoni::new(GradientScheme::Interpolation));
     ph.surface = Some(surface);
+    ph.conduction = Some(Conduction::constant(0.6, 4200.0));
     steps_allocate_nothing("heated droplet", (p, ph), 30, 30);
 }
