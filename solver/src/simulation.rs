@@ -280,7 +280,7 @@ impl Simulation {
             } else {
                 self.physics.rho0
             },
-            sigma_max: None,
+            sigma_max: self.max_sigma(),
             mu_max: self.physics.viscosity.as_ref().map(|v| v.max_mu()),
             diffusivity_max: self
                 .physics
@@ -289,6 +289,34 @@ impl Simulation {
                 .map(|c| c.max_diffusivity(rho_min)),
         };
         integrate::time_step(&self.physics, &bounds)
+    }
+
+    /// The largest surface tension coefficient over the fluid (N/m) when surface tension is on,
+    /// for the capillary limit of Eq. (48): sigma itself, or sigma(T) at the fluid's coldest or
+    /// hottest temperature when sigma depends on T (a pass over the temperatures).
+    fn max_sigma(&self) -> Option<f64> {
+        let surface = self.physics.surface.as_ref()?;
+        surface.tension.as_ref()?;
+        let model = &surface.sigma;
+        let Some(t) = self
+            .particles
+            .temperature
+            .as_deref()
+            .filter(|_| model.dsigma_dt != 0.0)
+        else {
+            return Some(model.sigma);
+        };
+        let (lo, hi) = t
+            .iter()
+            .zip(&self.particles.kind)
+            .filter(|(_, k)| **k == Kind::Fluid)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (t, _)| {
+                (lo.min(*t), hi.max(*t))
+            });
+        if !(lo <= hi) {
+            return Some(model.sigma);
+        }
+        Some(model.at(Some(lo)).max(model.at(Some(hi))))
     }
 
     /// Advances by one step of the stable time step, shortened so as not to pass `t_stop`.

@@ -371,6 +371,36 @@ fn conduction_without_a_temperature_or_with_a_negative_conductivity_is_refused()
     );
 }
 
+/// Eq. (48): with surface tension on, the capillary limit takes part; sigma(T) at the
+/// temperature that makes it largest.
+#[test]
+fn surface_tension_brings_the_capillary_limit() {
+    let (p, mut ph) = heated_droplet();
+    // c0 = 2 m/s, h = 0.3 mm: acoustic 3.75e-5 s; capillary with sigma = 0.05 N/m:
+    // 0.25 sqrt(1000 h^3 / (2 pi 0.05)) = 1.46e-4 s. A sigma 100 times larger governs.
+    let h = ph.h();
+    let sim = Simulation::new(p.clone(), ph.clone()).unwrap();
+    assert_eq!(sim.stable_dt().1, meltsph::integrate::DtLimit::Acoustic);
+    let surface = ph.surface.as_mut().unwrap();
+    surface.sigma.sigma = 5.0;
+    // sigma(T) = 5 - 1e-4 (T - 300): largest at the coldest particle.
+    let t_min = p
+        .temperature
+        .as_ref()
+        .unwrap()
+        .iter()
+        .fold(f64::INFINITY, |a, t| a.min(*t));
+    let sigma = 5.0 - 1e-4 * (t_min - 300.0);
+    let sim = Simulation::new(p, ph).unwrap();
+    let (dt, limit) = sim.stable_dt();
+    assert_eq!(limit, meltsph::integrate::DtLimit::Capillary);
+    let expected = 0.25 * (1000.0 * h * h * h / (2.0 * std::f64::consts::PI * sigma)).sqrt();
+    assert!(
+        (dt / expected - 1.0).abs() < 1e-12,
+        "{dt} against {expected}"
+    );
+}
+
 /// The fused pass gives the rates of `fluid_rates` and the moments of `surface::moments`,
 /// bitwise, with both kernels and with every optional fluid term on.
 #[test]
