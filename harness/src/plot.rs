@@ -223,11 +223,16 @@ impl LineChart {
                     .collect()
             })
             .collect();
+        // Linear axes: tick values within round-off of zero are labelled 0.
+        let snap = (
+            if self.x_log { 0.0 } else { x.1 - x.0 },
+            if self.y_log { 0.0 } else { y.1 - y.0 },
+        );
         let r = match (self.x_log, self.y_log) {
-            (false, false) => self.draw(path, x.0..x.1, y.0..y.1, legend, &offsets),
-            (true, false) => self.draw(path, log_axis(x), y.0..y.1, legend, &offsets),
-            (false, true) => self.draw(path, x.0..x.1, log_axis(y), legend, &offsets),
-            (true, true) => self.draw(path, log_axis(x), log_axis(y), legend, &offsets),
+            (false, false) => self.draw(path, x.0..x.1, y.0..y.1, legend, &offsets, snap),
+            (true, false) => self.draw(path, log_axis(x), y.0..y.1, legend, &offsets, snap),
+            (false, true) => self.draw(path, x.0..x.1, log_axis(y), legend, &offsets, snap),
+            (true, true) => self.draw(path, log_axis(x), log_axis(y), legend, &offsets, snap),
         };
         r.with_context(|| format!("drawing {}", path.display()))
     }
@@ -300,6 +305,7 @@ impl LineChart {
         ys: Y,
         legend: Legend,
         offsets: &[Vec<(i32, i32)>],
+        snap: (f64, f64),
     ) -> anyhow::Result<()>
     where
         X: AsRangedCoord<Value = f64>,
@@ -326,8 +332,8 @@ impl LineChart {
             .bold_line_style(RGBColor(205, 205, 205))
             .x_labels(8)
             .y_labels(8)
-            .x_label_formatter(&|v| short(*v))
-            .y_label_formatter(&|v| short(*v))
+            .x_label_formatter(&|v| tick_label(*v, snap.0))
+            .y_label_formatter(&|v| tick_label(*v, snap.1))
             .draw()
             .map_err(|e| anyhow!("{e:?}"))?;
         for (s, offsets) in self.series.iter().zip(offsets) {
@@ -494,6 +500,17 @@ pub fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
     (major, minor)
 }
 
+/// The label of a tick of a linear axis spanning `span`: [`short`], and 0 for a value within
+/// 1e-9 of the span of zero (plotters steps its ticks by repeated addition, which can land on
+/// -1.1e-16 instead of 0). A `span` of 0 (log axes) snaps nothing.
+pub fn tick_label(v: f64, span: f64) -> String {
+    if v.abs() <= 1e-9 * span {
+        "0".into()
+    } else {
+        short(v)
+    }
+}
+
 /// A compact tick label: plain for moderate magnitudes, scientific otherwise.
 pub fn short(v: f64) -> String {
     let a = v.abs();
@@ -652,8 +669,8 @@ impl ParticleMap {
             .y_desc(format!("y ({unit})"))
             .label_style((FONT, 18))
             .axis_desc_style((FONT, 22))
-            .x_label_formatter(&|v| short(*v))
-            .y_label_formatter(&|v| short(*v))
+            .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+            .y_label_formatter(&|v| tick_label(*v, y1 - y0))
             .draw()
             .map_err(|e| anyhow!("{e:?}"))?;
         let grey = RGBColor(170, 170, 170);
@@ -688,7 +705,7 @@ impl ParticleMap {
             .disable_mesh()
             .disable_x_axis()
             .label_style((FONT, 16))
-            .y_label_formatter(&|v| short(*v))
+            .y_label_formatter(&|v| tick_label(*v, vmax - vmin))
             .draw()
             .map_err(|e| anyhow!("{e:?}"))?;
         let n = 100;
@@ -720,6 +737,14 @@ mod tests {
         let (narrow, _) = log_ticks(0.0071, 0.0079);
         assert!(narrow.len() >= 3, "{narrow:?}");
         assert!(log_ticks(0.0, 1.0).0.is_empty());
+    }
+
+    #[test]
+    fn round_off_ticks_read_zero() {
+        assert_eq!(tick_label(-1.1e-16, 0.8), "0");
+        assert_eq!(tick_label(0.1, 0.8), "0.1");
+        // A log axis (span 0) keeps its small values.
+        assert_eq!(tick_label(1e-12, 0.0), "1e-12");
     }
 
     #[test]
