@@ -4,6 +4,7 @@
 use crate::case::Case;
 
 pub mod circle_curvature;
+pub mod conduction_gaussian;
 pub mod dam_break;
 pub mod droplet_collision;
 pub mod hydrostatic;
@@ -37,6 +38,7 @@ pub fn registry() -> Vec<&'static dyn Case> {
                         .with_report(crate::report::presets::GRADIENT),
                 ),
                 leak(marangoni_layer::case()),
+                leak(conduction_gaussian::case().with_report(conduction_gaussian::REPORT)),
             ]
         })
         .clone()
