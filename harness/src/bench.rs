@@ -6,7 +6,8 @@
 //! Each configuration is run after a few warm-up steps, at least `repeats` times and until its
 //! timed runs add up to `min_seconds` (at most `MAX_REPEATS` runs), so that the small sizes,
 //! whose runs last tens of milliseconds, get as many runs as it takes for a burst of load on a
-//! shared machine not to set the median; the row holds the median wall time. The runs of one
+//! shared machine not to set the median; the whole sweep is made `rounds` times (3), and the row
+//! holds the median wall time of the runs of every round. The runs of one
 //! thread count follow one another, as the steps of a long run do: when the thread counts took
 //! turns run by run, the 2-thread runs were 5-15 % slower on this machine (2 vCPUs under KVM;
 //! a vCPU left idle through a 1-thread run wakes slower at first), which a user's long run does
@@ -75,8 +76,12 @@ pub struct BenchOptions {
     pub warmup: u64,
     /// Least number of repeats; the median is kept.
     pub repeats: usize,
-    /// Repeats continue until the timed runs of a configuration add up to this (s).
+    /// Repeats continue until the timed runs of a configuration add up to this (s), per round.
     pub min_seconds: f64,
+    /// Sweeps over every configuration; a configuration's row is the median of its runs of
+    /// every round, so that a burst of load on the machine, which lasts seconds, falls on the
+    /// runs of one round only.
+    pub rounds: usize,
     /// Thread counts to measure.
     pub threads: Vec<usize>,
     /// Approximate fluid particle counts.
@@ -90,6 +95,7 @@ impl Default for BenchOptions {
             warmup: 3,
             repeats: 3,
             min_seconds: 1.0,
+            rounds: 3,
             threads: vec![1, 2],
             sizes: vec![10_000, 40_000, 160_000, 400_000],
         }
@@ -171,15 +177,14 @@ fn run_once(case: &str, build: Builder, n: usize, opts: &BenchOptions) -> anyhow
     })
 }
 
-/// Times one scene at one size on every thread count of `opts`: one row (and its phase rows,
-/// from the last run) per thread count.
-pub fn measure(
+/// Times one scene at one size on every thread count of `opts`: the runs of each thread count.
+fn measure_round(
     case: &str,
     build: Builder,
     n: usize,
     opts: &BenchOptions,
-) -> anyhow::Result<Vec<(BenchRow, Vec<PhaseRow>)>> {
-    let mut rows = Vec::new();
+) -> anyhow::Result<Vec<Vec<Run>>> {
+    let mut all = Vec::new();
     for &threads in &opts.threads {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -193,45 +198,75 @@ pub fn measure(
             spent += run.time;
             runs.push(run);
         }
-        let last = runs.last().expect("at least one run");
-        let (particles, bytes, rebuilds) = (last.particles, last.bytes, last.rebuilds);
-        let total: f64 = last.phases.iter().map(|s| s.1).sum();
-        let phases = last
-            .phases
-            .iter()
-            .map(|&(phase, seconds)| PhaseRow {
-                case: case.to_string(),
-                particles,
-                threads,
-                phase: phase.to_string(),
-                seconds,
-                fraction: seconds / total.max(1e-300),
-            })
-            .collect();
-        let t = median(runs.iter().map(|r| r.time).collect()).as_secs_f64();
-        let row = BenchRow {
-            case: case.to_string(),
-            particles,
-            steps: opts.steps,
-            rebuilds,
-            threads,
-            wall_time_s: t,
-            particle_steps_per_s: particles as f64 * opts.steps as f64 / t,
-            bytes_per_particle: bytes as f64 / particles as f64,
-        };
-        rows.push((row, phases));
+        all.push(runs);
     }
-    Ok(rows)
+    Ok(all)
 }
 
-/// Runs every scene at every size and thread count and writes `out/performance.csv` and
-/// `out/performance_phases.csv`.
+/// The row of one configuration from its runs (the median time), and the phase rows of its
+/// last run.
+fn summarise(case: &str, threads: usize, runs: &[Run], steps: u64) -> (BenchRow, Vec<PhaseRow>) {
+    let last = runs.last().expect("at least one run");
+    let (particles, bytes, rebuilds) = (last.particles, last.bytes, last.rebuilds);
+    let total: f64 = last.phases.iter().map(|s| s.1).sum();
+    let phases = last
+        .phases
+        .iter()
+        .map(|&(phase, seconds)| PhaseRow {
+            case: case.to_string(),
+            particles,
+            threads,
+            phase: phase.to_string(),
+            seconds,
+            fraction: seconds / total.max(1e-300),
+        })
+        .collect();
+    let t = median(runs.iter().map(|r| r.time).collect()).as_secs_f64();
+    let row = BenchRow {
+        case: case.to_string(),
+        particles,
+        steps,
+        rebuilds,
+        threads,
+        wall_time_s: t,
+        particle_steps_per_s: particles as f64 * steps as f64 / t,
+        bytes_per_particle: bytes as f64 / particles as f64,
+    };
+    (row, phases)
+}
+
+/// Runs every scene at every size and thread count, `rounds` times over, and writes
+/// `out/performance.csv` and `out/performance_phases.csv`.
 pub fn run(out: &Path, opts: &BenchOptions) -> anyhow::Result<Vec<BenchRow>> {
+    let scenes = scenes();
+    // runs[scene][size][thread count]
+    let mut runs: Vec<Vec<Vec<Vec<Run>>>> = scenes
+        .iter()
+        .map(|_| {
+            opts.sizes
+                .iter()
+                .map(|_| opts.threads.iter().map(|_| Vec::new()).collect())
+                .collect()
+        })
+        .collect();
+    for _ in 0..opts.rounds.max(1) {
+        for ((case, build), per_size) in scenes.iter().zip(&mut runs) {
+            for (&n, per_thread) in opts.sizes.iter().zip(per_size.iter_mut()) {
+                for (done, new) in per_thread
+                    .iter_mut()
+                    .zip(measure_round(case, *build, n, opts)?)
+                {
+                    done.extend(new);
+                }
+            }
+        }
+    }
     let mut rows = Vec::new();
     let mut phase_rows = Vec::new();
-    for (case, build) in scenes() {
-        for &n in &opts.sizes {
-            for (row, phases) in measure(case, build, n, opts)? {
+    for ((case, _), per_size) in scenes.iter().zip(&runs) {
+        for per_thread in per_size {
+            for (&threads, runs) in opts.threads.iter().zip(per_thread) {
+                let (row, phases) = summarise(case, threads, runs, opts.steps);
                 phase_rows.extend(phases);
                 println!(
                     "{:<26} {:>8} particles {:>2} threads {:>9.3e} particle-steps/s {:>6.0} B/particle",
@@ -383,6 +418,7 @@ mod tests {
             warmup: 1,
             repeats: 1,
             min_seconds: 0.0,
+            rounds: 1,
             threads: vec![1],
             sizes: vec![1_000],
         };

@@ -66,6 +66,9 @@ pub struct BenchArgs {
     /// runs).
     #[arg(long, default_value_t = 1.0)]
     pub min_seconds: f64,
+    /// Sweeps over every configuration (a row is the median of the runs of every sweep).
+    #[arg(long, default_value_t = 3)]
+    pub rounds: usize,
     /// Approximate fluid particle counts (comma-separated).
     #[arg(long, value_delimiter = ',', default_values_t = [10_000usize, 40_000, 160_000, 400_000])]
     pub sizes: Vec<usize>,
@@ -327,9 +330,14 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                     if all > 1 { vec![1, all] } else { vec![1] }
                 }
             };
-            if args.sizes.iter().any(|&n| n < 100) || args.steps == 0 || args.repeats == 0 {
+            if args.sizes.iter().any(|&n| n < 100)
+                || args.steps == 0
+                || args.repeats == 0
+                || args.rounds == 0
+            {
                 return Err(HarnessError::Usage(
-                    "bench: --sizes must be >= 100 particles, --steps and --repeats >= 1".into(),
+                    "bench: --sizes must be >= 100 particles, --steps, --repeats and --rounds >= 1"
+                        .into(),
                 ));
             }
             if !(args.min_seconds >= 0.0 && args.min_seconds <= 600.0) {
@@ -343,6 +351,7 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                 warmup: 3,
                 repeats: args.repeats,
                 min_seconds: args.min_seconds,
+                rounds: args.rounds,
                 threads,
                 sizes: args.sizes.clone(),
             };

@@ -59,6 +59,7 @@ fn bad_input_exits_with_2_and_writes_nothing() {
         &["/no/such/file.json"],
     );
     assert_rejected(&["bench", "--sizes", "10"], &["--sizes", ">= 100"]);
+    assert_rejected(&["bench", "--rounds", "0"], &["--rounds", ">= 1"]);
     assert_rejected(
         &["bench", "--sizes", "1000", "--min-seconds=-1"],
         &["--min-seconds", "[0, 600] s"],
