@@ -329,7 +329,7 @@ pub fn report_section(out: &Path) -> anyhow::Result<String> {
 ",
     );
     s.push_str(
-        "`harness bench`: fixed numbers of steps, the median of the repeats, particles counting \
+        "`harness bench`: fixed numbers of steps, the median of the runs of every round (at least `--repeats` per round, and until they add up to `--min-seconds`), particles counting \
          walls ([performance.csv](performance.csv), [performance_phases.csv](performance_phases.csv)). \
          The machine is shared; compare ratios within one run. `2 threads / 1` is the speed-up of \
          the same configuration; the phase columns are the fractions of the step.\n\n",
