@@ -15,7 +15,10 @@ use rayon::prelude::*;
 use crate::Vec2;
 
 /// Particles per block of the list (a power of two): the unit of parallel work of the build.
-const BLOCK: usize = 2048;
+/// 512 rather than 2048: a developed dam break of 14 275 particles had 7 blocks for 2 threads
+/// (one thread built 4, the other 3); with 28 its rebuilds take 13 % less time, and the jittered
+/// rebuild of 4.4 10^4 and 1.7 10^5 particles 9-20 % less.
+const BLOCK: usize = 512;
 
 /// Neighbour lists in compressed sparse row form, in blocks of [`BLOCK`] consecutive
 /// particles: the neighbours of `i` are `indices[offsets[k]..offsets[k + 1]]` of block
