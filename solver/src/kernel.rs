@@ -24,6 +24,16 @@ pub enum KernelKind {
     WendlandC2,
 }
 
+impl KernelKind {
+    /// The name a parameter file and a report use (the serde spelling).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::CubicSpline => "cubic-spline",
+            Self::WendlandC2 => "wendland-c2",
+        }
+    }
+}
+
 /// A kernel function of radius `r` with smoothing length `h`; support radius `2h`.
 pub trait SphKernel: Copy + Send + Sync + std::fmt::Debug {
     /// Smoothing length h (m).

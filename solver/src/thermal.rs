@@ -106,17 +106,18 @@ pub fn conduction_rates<K: SphKernel>(
         });
 }
 
-/// The thermal energy sum_i m_i c_p T_i (J per unit depth in 2D) of the fluid particles, for a
-/// constant heat capacity `cp`; with a temperature-dependent c_p the conserved quantity is the
-/// enthalpy, which this does not compute.
-pub fn thermal_energy(particles: &Particles, cp: f64) -> f64 {
+/// The thermal energy sum_i m_i c_p (T_i - t_ref) (J per unit depth in 2D) of the fluid
+/// particles above `t_ref`, for a constant heat capacity `cp` (measured from a reference, the
+/// drift of a conserved sum is not lost in the digits of the absolute temperature); with a
+/// temperature-dependent c_p the conserved quantity is the enthalpy, which this does not compute.
+pub fn thermal_energy(particles: &Particles, cp: f64, t_ref: f64) -> f64 {
     let t = particles
         .temperature
         .as_deref()
         .expect("the particles carry a temperature");
     (0..particles.len())
         .filter(|&i| particles.kind[i] == Kind::Fluid)
-        .map(|i| particles.mass[i] * cp * t[i])
+        .map(|i| particles.mass[i] * cp * (t[i] - t_ref))
         .sum()
 }
 

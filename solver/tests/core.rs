@@ -294,7 +294,7 @@ fn surface_physics_is_bitwise_identical_on_one_and_two_threads() {
 }
 
 /// Conduction (Eq. 40) coupled with the Marangoni flow it drives: bitwise the same on 1 and 2
-/// threads, the thermal energy sum m c_p T conserved to round-off (adiabatic free surface,
+/// threads, the thermal energy sum m c_p (T - 300 K) conserved to round-off (adiabatic free surface,
 /// antisymmetric pair fluxes), and the temperature range narrowing as heat spreads.
 #[test]
 fn conduction_is_deterministic_and_conserves_thermal_energy() {
@@ -308,7 +308,7 @@ fn conduction_is_deterministic_and_conserves_thermal_energy() {
             let (p, mut ph) = heated_droplet();
             ph.conduction = Some(Conduction::constant(20.0, cp));
             let mut sim = Simulation::new(p, ph).unwrap();
-            let e0 = meltsph::thermal::thermal_energy(sim.particles(), cp);
+            let e0 = meltsph::thermal::thermal_energy(sim.particles(), cp, 300.0);
             for _ in 0..150 {
                 sim.step().unwrap();
             }
@@ -324,14 +324,9 @@ fn conduction_is_deterministic_and_conserves_thermal_energy() {
         assert_eq!(ta[i].to_bits(), tb[i].to_bits(), "T of {i}");
         assert_eq!(a.pos[i].x.to_bits(), b.pos[i].x.to_bits(), "x of {i}");
     }
-    let e1 = meltsph::thermal::thermal_energy(&a, cp);
     // Against the energy above the coldest temperature, the part conduction moves.
-    let excess = e0 - a.mass.iter().sum::<f64>() * cp * 300.0;
-    assert!(
-        (e1 - e0).abs() < 1e-12 * excess,
-        "drift {} of {excess}",
-        e1 - e0
-    );
+    let e1 = meltsph::thermal::thermal_energy(&a, cp, 300.0);
+    assert!((e1 - e0).abs() < 1e-12 * e0, "drift {} of {e0}", e1 - e0);
     let (lo, hi) = ta
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(l, h), t| (l.min(*t), h.max(*t)));

@@ -84,13 +84,6 @@ pub fn case() -> CaseDef<ConductionGaussianParams> {
 /// The report's view of the case: the error is the relative L2 error of the rise at the end.
 pub const REPORT: ReportSpec = ReportSpec::new("l2_error", "wall_time_s");
 
-fn kernel_name(k: KernelKind) -> &'static str {
-    match k {
-        KernelKind::CubicSpline => "cubic-spline",
-        KernelKind::WendlandC2 => "wendland-c2",
-    }
-}
-
 /// Relative changes below this are round-off: the energy drift is written as 0 in the metrics
 /// (its digits are those of the platform's exp and of the order of the sums, not of the
 /// scheme); `timeseries.csv` keeps the raw value.
@@ -139,18 +132,6 @@ fn l2_error(sp: &Particles, a: &Analytic, t: f64) -> f64 {
     (num / den).sqrt()
 }
 
-/// The thermal energy of the rise, sum m c_p (T - T_inf) (J per metre of depth).
-fn rise_energy(sp: &Particles, cp: f64, t_inf: f64) -> f64 {
-    let temp = sp
-        .temperature
-        .as_deref()
-        .expect("the block has a temperature");
-    (0..sp.len())
-        .filter(|&i| sp.kind[i] == Kind::Fluid)
-        .map(|i| sp.mass[i] * cp * (temp[i] - t_inf))
-        .sum()
-}
-
 /// The particle nearest the origin (the centre of the lattice).
 fn centre(sp: &Particles) -> usize {
     (0..sp.len())
@@ -177,7 +158,7 @@ fn axis_profile(sp: &Particles, dx: f64) -> Vec<(f64, f64)> {
 }
 
 fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
-    let variant = kernel_name(p.kernel);
+    let variant = p.kernel.name();
     let dx = p.s0 / p.s0_over_dx;
     let alpha = p.conductivity / (p.rho0 * p.heat_capacity);
     let a = Analytic {
@@ -251,7 +232,7 @@ fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput,
         "energy_drift_1",
         "max_speed_m_per_s",
     ]);
-    let e0 = rise_energy(sim.particles(), p.heat_capacity, p.t_inf);
+    let e0 = meltsph::thermal::thermal_energy(sim.particles(), p.heat_capacity, p.t_inf);
     // The intermediate profile: the sample nearest the time at which the analytic peak rise
     // is A/2 (s^2 = 2 s0^2), or half the run if that comes later.
     let t_half = p.s0 * p.s0 / (4.0 * alpha);
@@ -271,7 +252,7 @@ fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput,
         let c = centre(sp);
         let rise = sp.temperature.as_ref().expect("temperature")[c] - p.t_inf;
         let rise_a = a.t(sp.pos[c], t) - p.t_inf;
-        let e = rise_energy(sp, p.heat_capacity, p.t_inf);
+        let e = meltsph::thermal::thermal_energy(sp, p.heat_capacity, p.t_inf);
         ts.push(
             t,
             variant,
@@ -295,7 +276,7 @@ fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput,
     let temp = sp.temperature.as_deref().expect("temperature");
     let c = centre(&sp);
     let peak_ratio = (temp[c] - p.t_inf) / (a.t(sp.pos[c], t_end) - p.t_inf);
-    let e_end = rise_energy(&sp, p.heat_capacity, p.t_inf);
+    let e_end = meltsph::thermal::thermal_energy(&sp, p.heat_capacity, p.t_inf);
     let counts = &sim.counters().limit_counts;
     let count_of =
         |l: DtLimit| counts[DtLimit::ALL.iter().position(|x| *x == l).expect("a limit")] as f64;

@@ -72,10 +72,7 @@ pub fn case() -> CaseDef<HydrostaticParams> {
 pub const REPORT: ReportSpec = ReportSpec::new("interior_pressure_error", "wall_time_s");
 
 /// The kernels compared: the gated one first.
-const KERNELS: [(KernelKind, &str); 2] = [
-    (KernelKind::WendlandC2, "wendland-c2"),
-    (KernelKind::CubicSpline, "cubic-spline"),
-];
+const KERNELS: [KernelKind; 2] = [KernelKind::WendlandC2, KernelKind::CubicSpline];
 
 struct VariantResult {
     metrics: Vec<MetricRow>,
@@ -95,7 +92,8 @@ fn run(p: &HydrostaticParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseEr
         "max_speed_m_per_s",
     ]);
     let mut results = Vec::new();
-    for (kernel, variant) in KERNELS {
+    for kernel in KERNELS {
+        let variant = kernel.name();
         results.push((variant, run_variant(p, kernel, variant, ctx, &mut ts)?));
     }
     let mut plots = Vec::new();
