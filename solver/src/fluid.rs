@@ -25,15 +25,12 @@
 
 use rayon::prelude::*;
 
-use crate::Vec2;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};
 use crate::physics::{DiffusionForm, Physics};
 use crate::surface::Moments;
-
-/// Number of space dimensions n_D.
-pub const DIM: f64 = 2.0;
+use crate::{DIM, Vec2};
 
 /// Linear equation of state of Eq. (4): p = c0^2 (rho - rho0).
 #[inline]

@@ -23,6 +23,11 @@ pub mod simulation;
 pub mod surface;
 pub mod thermal;
 
+/// Number of space dimensions n_D (the solver is two-dimensional). It lives here, below every
+/// physics module, so that the fluid and the surface modules share it without importing each
+/// other.
+pub const DIM: f64 = 2.0;
+
 /// A 2D vector (m, m/s, ... in SI units).
 pub type Vec2 = nalgebra::Vector2<f64>;
 /// A 2 x 2 matrix.

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use super::detection::SurfaceClass;
 use super::moments::Moments;
 use super::sides::{sides, tangent};
-use crate::fluid::DIM;
+use crate::DIM;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};

@@ -21,8 +21,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::moments::Moments;
+use crate::DIM;
 use crate::Vec2;
-use crate::fluid::DIM;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};
