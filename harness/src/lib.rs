@@ -10,6 +10,7 @@ pub mod case;
 pub mod cases;
 pub mod cli;
 pub mod convergence;
+pub mod material;
 pub mod metrics;
 pub mod output;
 pub mod params;

@@ -33,6 +33,13 @@ pub enum Allowed {
     Range(Bound, Bound),
     /// One of these strings (enumerations; serde rejects the others too).
     OneOf(&'static [&'static str]),
+    /// A material ([`crate::material`]): the name of a file of `reference-data/materials/` or a
+    /// path to a `.json` file, read and checked when the parameters are resolved; with
+    /// `constant`, also the word `constant` (the case's own constant properties).
+    Material {
+        /// Whether `constant` is allowed.
+        constant: bool,
+    },
 }
 
 impl Allowed {
@@ -55,6 +62,18 @@ impl Allowed {
     /// x >= lo.
     pub const fn at_least(lo: f64) -> Self {
         Self::Range(Bound::Inclusive(lo), Bound::None)
+    }
+
+    /// Why `v` is not an allowed material (None when it is, or when this is not a material).
+    fn material_error(&self, v: &Value) -> Option<String> {
+        let Self::Material { constant } = self else {
+            return None;
+        };
+        match v {
+            Value::String(s) if *constant && s == "constant" => None,
+            Value::String(s) => crate::material::load(s).err().map(|e| e.to_string()),
+            _ => Some("a material is a string".into()),
+        }
     }
 
     fn admits_number(&self, x: f64) -> bool {
@@ -88,6 +107,7 @@ impl Allowed {
             (Self::OneOf(names), Value::String(s)) => names.contains(&s.as_str()),
             (Self::OneOf(_), Value::Array(items)) => items.iter().all(|i| self.admits(i)),
             (Self::OneOf(_), _) => false,
+            (Self::Material { .. }, v) => self.material_error(v).is_none(),
         }
     }
 }
@@ -97,6 +117,12 @@ impl fmt::Display for Allowed {
         match self {
             Self::Any => write!(f, "any"),
             Self::OneOf(names) => write!(f, "one of {}", names.join(", ")),
+            Self::Material { constant } => write!(
+                f,
+                "a material: {} (reference-data/materials/) or a path to a .json file{}",
+                crate::material::NAMES.join(", "),
+                if *constant { ", or constant" } else { "" }
+            ),
             Self::Range(lo, hi) => {
                 let lo = match lo {
                     Bound::None => "(-inf".to_string(),
@@ -305,7 +331,10 @@ pub fn resolve<P: ParamSet>(case: &str, layers: &[Map<String, Value>]) -> Result
                 case: case.into(),
                 key: spec.key.into(),
                 value: v.to_string(),
-                reason: "out of range".into(),
+                reason: spec
+                    .allowed
+                    .material_error(v)
+                    .unwrap_or_else(|| "out of range".into()),
                 allowed: allowed_text(spec),
             });
         }

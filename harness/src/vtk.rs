@@ -143,12 +143,16 @@ impl Snapshot {
             .map(|k| match k {
                 Kind::Fluid => 0,
                 Kind::Wall => 1,
+                Kind::Solid => 2,
             })
             .collect();
         s.push("kind", Values::U8(kind));
         s.push("id", Values::U32(p.id.clone()));
         if let Some(t) = &p.temperature {
             s.scalar("temperature_K", t);
+        }
+        if let Some(t) = &p.max_temperature {
+            s.scalar("max_temperature_K", t);
         }
         s
     }

@@ -285,21 +285,30 @@ fn conduction(c: &mut Criterion) {
         let mut list = NeighbourList::default();
         CellList::new().build(&p.pos, 2.2 * ph.h(), &mut list);
         let mut points = Vec::new();
+        let mut fluid_points = Vec::new();
+        pack(&p, &mut fluid_points);
         let mut out = Vec::new();
         g.throughput(Throughput::Elements(p.len() as u64));
         for (name, cond) in [
             ("constant", Conduction::constant(20.0, 700.0)),
             ("ti6al4v", ti64.clone()),
         ] {
+            let k_of_t = Some(&cond.conductivity);
             g.bench_function(BenchmarkId::new(format!("pack/{name}"), p.len()), |b| {
-                b.iter(|| meltsph::thermal::pack(black_box(&p), &cond, &mut points))
+                b.iter(|| meltsph::thermal::pack(black_box(&p), k_of_t, None, &mut points))
             });
-            meltsph::thermal::pack(&p, &cond, &mut points);
+            meltsph::thermal::pack(&p, k_of_t, None, &mut points);
             g.bench_function(
                 BenchmarkId::new(format!("conduction/{name}"), p.len()),
                 |b| {
                     b.iter(|| {
-                        meltsph::thermal::conduction_rates(&k, black_box(&points), &list, &mut out)
+                        meltsph::thermal::conduction_rates(
+                            &k,
+                            black_box(&fluid_points),
+                            &points,
+                            &list,
+                            &mut out,
+                        )
                     })
                 },
             );

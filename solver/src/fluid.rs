@@ -20,16 +20,24 @@
 //! - the XSPH velocity correction eps sum_j (m_j / rho_bar_ij) (u_j - u_i) W_ij, and
 //!   Monaghan's tensile term - sum_j m_j R_ij f_ij^n gradW_ij.
 //!
-//! Each term that is off is compiled out of the loop: the five switches are const generics,
-//! chosen once per call by [`fluid_rates`].
+//! The same loop also sums, when asked, pass 1 of the surface pipeline (the moments of
+//! [`crate::surface::moments`]) and heat conduction, Eq. (40) ([`crate::thermal`]): one
+//! traversal of the pairs, one distance and one kernel evaluation per pair for all of them.
+//! Fixed particles (walls, solids) get zero fluid rates; a solid still sums its moments (its
+//! free surface loses heat) and its conduction, a Dirichlet wall its conduction (the heat it
+//! takes, for the energy audit).
+//!
+//! Each term that is off is compiled out of the loop: the switches are const generics,
+//! chosen once per call by [`pair_pass`].
 
 use rayon::prelude::*;
 
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};
-use crate::physics::{DiffusionForm, Physics};
+use crate::physics::{DiffusionForm, Physics, Viscosity};
 use crate::surface::Moments;
+use crate::thermal::{self, HeatPoint};
 use crate::{DIM, Vec2};
 
 /// Linear equation of state of Eq. (4): p = c0^2 (rho - rho0).
@@ -57,8 +65,11 @@ pub struct FluidTerms {
     diffusion: Option<f64>,
     /// rho0 g / c0^2 (kg/m^4) for the hydrostatic form of the diffusion; zero otherwise.
     hydrostatic_density: Vec2,
-    /// mu (Pa s) times 2 (n_D + 2).
+    /// mu (Pa s) times 2 (n_D + 2); 2 (n_D + 2) alone when the viscosity depends on the
+    /// temperature (the pair's mu is then the harmonic mean of the particles' mu(T)).
     viscosity: Option<f64>,
+    /// Whether mu depends on the temperature (read from the heat records).
+    variable_viscosity: bool,
     /// alpha c0 h (m^2/s) of Monaghan's artificial viscosity.
     artificial_viscosity: Option<f64>,
     eta2: f64,
@@ -82,10 +93,14 @@ impl FluidTerms {
                 }
                 _ => Vec2::zeros(),
             },
-            viscosity: physics
+            viscosity: physics.viscosity.as_ref().map(|v| match v {
+                Viscosity::Constant { mu } => mu * 2.0 * (DIM + 2.0),
+                Viscosity::Temperature { .. } => 2.0 * (DIM + 2.0),
+            }),
+            variable_viscosity: physics
                 .viscosity
                 .as_ref()
-                .map(|v| v.max_mu() * 2.0 * (DIM + 2.0)),
+                .is_some_and(|v| v.of_temperature().is_some()),
             artificial_viscosity: physics
                 .artificial_viscosity
                 .as_ref()
@@ -145,8 +160,17 @@ pub fn pack(particles: &Particles, out: &mut Vec<FluidPoint>) {
         });
 }
 
-/// Evaluates the fluid rates of every particle (walls get zero rates) from the packed points;
-/// `body_acc`, when given, is added to du/dt (b_i / rho_i of Eq. 4).
+/// The optional outputs of the pair pass besides the rates.
+#[derive(Debug, Default)]
+pub struct PassOutputs<'a> {
+    /// The surface moments of pass 1, when surface physics or the losses need them.
+    pub moments: Option<&'a mut Vec<Moments>>,
+    /// The conduction part of dh/dt (W/kg), when heat transfer is on ([`thermal`]).
+    pub heat_rate: Option<&'a mut Vec<f64>>,
+}
+
+/// Evaluates the fluid rates of every particle (fixed particles get zero rates) from the
+/// packed points; `body_acc`, when given, is added to du/dt (b_i / rho_i of Eq. 4).
 pub fn fluid_rates<K: SphKernel>(
     kernel: &K,
     terms: &FluidTerms,
@@ -155,12 +179,20 @@ pub fn fluid_rates<K: SphKernel>(
     body_acc: Option<&[Vec2]>,
     out: &mut [Rates],
 ) {
-    dispatch::<K, false>(kernel, terms, points, neighbours, body_acc, out, &mut []);
+    pair_pass(
+        kernel,
+        terms,
+        points,
+        None,
+        neighbours,
+        body_acc,
+        out,
+        PassOutputs::default(),
+    );
 }
 
 /// [`fluid_rates`] (without a body force) and, in the same neighbour loop, the kernel sums of
-/// the surface pipeline's pass 1 ([`crate::surface::moments`], bitwise the same values): one
-/// traversal of the pairs, one distance and one kernel evaluation per pair instead of two.
+/// the surface pipeline's pass 1 ([`crate::surface::moments`], bitwise the same values).
 /// The caller adds the surface forces to the rates once the pipeline has them.
 pub fn fluid_rates_and_moments<K: SphKernel>(
     kernel: &K,
@@ -170,32 +202,66 @@ pub fn fluid_rates_and_moments<K: SphKernel>(
     out: &mut [Rates],
     moments: &mut Vec<Moments>,
 ) {
-    moments.resize(points.len(), Moments::default());
-    dispatch::<K, true>(kernel, terms, points, neighbours, None, out, moments);
+    pair_pass(
+        kernel,
+        terms,
+        points,
+        None,
+        neighbours,
+        None,
+        out,
+        PassOutputs {
+            moments: Some(moments),
+            heat_rate: None,
+        },
+    );
 }
 
-/// Turns the run-time switches into const generics, one bool at a time.
-fn dispatch<K: SphKernel, const MOM: bool>(
+/// The fused pair pass: the fluid rates into `out`, and each output of `extra` that is
+/// given. `heat` holds the heat records ([`thermal::pack`]); it is needed for conduction and
+/// for a temperature-dependent viscosity.
+pub fn pair_pass<K: SphKernel>(
     kernel: &K,
     terms: &FluidTerms,
     points: &[FluidPoint],
+    heat: Option<&[HeatPoint]>,
     neighbours: &NeighbourList,
     body_acc: Option<&[Vec2]>,
     out: &mut [Rates],
-    moments: &mut [Moments],
+    extra: PassOutputs<'_>,
 ) {
+    assert!(
+        !(terms.variable_viscosity || extra.heat_rate.is_some()) || heat.is_some(),
+        "conduction and a temperature-dependent viscosity read the heat records"
+    );
     let pass = Pass {
         kernel,
         terms,
         points,
+        heat: heat.unwrap_or(&[]),
         neighbours,
         body_acc,
         support2: kernel.support() * kernel.support(),
         w0: kernel.w(0.0),
     };
+    let mom = extra.moments.is_some();
+    let conduct = extra.heat_rate.is_some();
+    let mut moments = extra.moments;
+    let mut heat_rate = extra.heat_rate;
+    if let Some(m) = moments.as_deref_mut() {
+        m.resize(points.len(), Moments::default());
+    }
+    if let Some(h) = heat_rate.as_deref_mut() {
+        h.resize(points.len(), 0.0);
+    }
+    let outs = Outputs {
+        rates: out,
+        moments: moments.map_or(&mut [][..], |m| m.as_mut_slice()),
+        heat: heat_rate.map_or(&mut [][..], |h| h.as_mut_slice()),
+    };
     macro_rules! dispatch {
         ([$($done:literal),*]) => {
-            rates_pass::<K, $($done,)* MOM>(&pass, out, moments)
+            rates_pass::<K, $($done),*>(&pass, outs)
         };
         ([$($done:literal),*] $flag:expr $(, $rest:expr)*) => {
             if $flag {
@@ -205,14 +271,36 @@ fn dispatch<K: SphKernel, const MOM: bool>(
             }
         };
     }
-    dispatch!(
-        []
-        terms.viscosity.is_some(),
-        terms.artificial_viscosity.is_some(),
-        terms.diffusion.is_some(),
-        terms.tensile.is_some(),
-        terms.xsph.is_some()
-    )
+    // A temperature-dependent viscosity is a case of the viscous term: dispatched only there.
+    if terms.viscosity.is_some() {
+        dispatch!(
+            [true]
+            terms.variable_viscosity,
+            terms.artificial_viscosity.is_some(),
+            terms.diffusion.is_some(),
+            terms.tensile.is_some(),
+            terms.xsph.is_some(),
+            mom,
+            conduct
+        )
+    } else {
+        dispatch!(
+            [false, false]
+            terms.artificial_viscosity.is_some(),
+            terms.diffusion.is_some(),
+            terms.tensile.is_some(),
+            terms.xsph.is_some(),
+            mom,
+            conduct
+        )
+    }
+}
+
+/// The output slices of one pass (empty when not asked for).
+struct Outputs<'a> {
+    rates: &'a mut [Rates],
+    moments: &'a mut [Moments],
+    heat: &'a mut [f64],
 }
 
 #[inline]
@@ -225,36 +313,93 @@ struct Pass<'a, K> {
     kernel: &'a K,
     terms: &'a FluidTerms,
     points: &'a [FluidPoint],
+    heat: &'a [HeatPoint],
     neighbours: &'a NeighbourList,
     body_acc: Option<&'a [Vec2]>,
     support2: f64,
     w0: f64,
 }
 
+/// What the pass computes of one particle.
+type ParticleSums = (Rates, Moments, f64);
+
 impl<K: SphKernel> Pass<'_, K> {
-    /// The rates of particle i and, with `MOM`, its surface moments (else the default).
+    /// The sums of a fixed particle (wall or solid): no fluid rates; its conduction when it
+    /// conducts, and its moments when it is solid material.
+    #[inline(always)]
+    fn fixed_particle<const MOM: bool, const HEAT: bool>(
+        &self,
+        i: usize,
+        pi: &FluidPoint,
+    ) -> ParticleSums {
+        let (hi, solid) = if HEAT || MOM {
+            self.heat
+                .get(i)
+                .map_or((HeatPoint::default(), false), |h| (*h, h.solid))
+        } else {
+            (HeatPoint::default(), false)
+        };
+        let moments = MOM && solid;
+        let conducts = HEAT && hi.k != 0.0;
+        if !moments && !conducts {
+            return (Rates::default(), Moments::default(), 0.0);
+        }
+        let mut m = Moments::self_term(pi.vol, self.w0);
+        let mut heat = 0.0;
+        for &j in self.neighbours.of(i) {
+            let pj = &self.points[j as usize];
+            let rij = pi.pos - pj.pos;
+            let r2 = rij.norm_squared();
+            if r2 >= self.support2 {
+                continue;
+            }
+            let r = r2.sqrt();
+            if moments && r2 != 0.0 {
+                let (wm, fm) = self.kernel.w_and_factor(r);
+                m.add_neighbour(rij, wm, fm, pj.vol);
+            }
+            if conducts {
+                let f = self.kernel.grad_factor(r);
+                heat += thermal::conduction_pair(&hi, &self.heat[j as usize], pj.vol, f);
+            }
+        }
+        (
+            Rates::default(),
+            if moments { m } else { Moments::default() },
+            heat / pi.rho,
+        )
+    }
+
+    /// The rates of particle i and, with `MOM`, its surface moments, with `HEAT` its
+    /// conduction rate (else the defaults).
     #[inline(always)]
     fn particle<
         const VISC: bool,
+        const VAR_MU: bool,
         const ART: bool,
         const DELTA: bool,
         const TENSILE: bool,
         const XSPH: bool,
         const MOM: bool,
+        const HEAT: bool,
     >(
         &self,
         i: usize,
         pi: &FluidPoint,
-    ) -> (Rates, Moments) {
+    ) -> ParticleSums {
         let Self {
             kernel,
             terms,
             points,
+            heat,
             neighbours,
             body_acc,
             support2,
             w0,
         } = *self;
+        if pi.fluid == 0.0 {
+            return self.fixed_particle::<MOM, HEAT>(i, pi);
+        }
         let mu_c = terms.viscosity.unwrap_or(0.0);
         let dif_c = terms.diffusion.unwrap_or(0.0);
         let art_c = terms.artificial_viscosity.unwrap_or(0.0);
@@ -262,9 +407,11 @@ impl<K: SphKernel> Pass<'_, K> {
         let (t_eps, t_n, t_inv_wdx) = terms.tensile.unwrap_or((0.0, 4, 1.0));
         let eta2 = terms.eta2;
         let hydro = terms.hydrostatic_density;
-        if pi.fluid == 0.0 {
-            return (Rates::default(), Moments::default());
-        }
+        let hi = if HEAT || VAR_MU {
+            heat[i]
+        } else {
+            HeatPoint::default()
+        };
         // Pass 1 of the surface pipeline (Eqs. 9, 12, 15), when asked for.
         let mut m = Moments::self_term(pi.vol, w0);
         let ti = if TENSILE {
@@ -277,6 +424,7 @@ impl<K: SphKernel> Pass<'_, K> {
         let mut fp = Vec2::zeros();
         let mut fv = Vec2::zeros();
         let mut xs = Vec2::zeros();
+        let mut conduction = 0.0;
         for &j in neighbours.of(i) {
             let pj = &points[j as usize];
             let rij = pi.pos - pj.pos;
@@ -297,6 +445,9 @@ impl<K: SphKernel> Pass<'_, K> {
                 // As in `surface::moments` (coincident particles left out).
                 let (wm, fm) = kernel.w_and_factor(r);
                 m.add_neighbour(rij, wm, fm, vj);
+            }
+            if HEAT {
+                conduction += thermal::conduction_pair(&hi, &heat[j as usize], vj, f);
             }
             let uij = pi.vel - pj.vel;
             div += uij.dot(&g) * vj;
@@ -327,10 +478,26 @@ impl<K: SphKernel> Pass<'_, K> {
             fp -= g * coef;
             if VISC {
                 let uvij = pi.visc_vel - pj.visc_vel;
-                fv += g * (uvij.dot(&rij) / (r2 + eta2) * vj);
+                if VAR_MU {
+                    // The harmonic mean of Eq. (4); a fixed neighbour takes mu_i.
+                    let mu_j = if pj.fluid == 0.0 {
+                        hi.mu
+                    } else {
+                        heat[j as usize].mu
+                    };
+                    let mu_sum = hi.mu + mu_j;
+                    let mu_ij = if mu_sum > 0.0 {
+                        2.0 * hi.mu * mu_j / mu_sum
+                    } else {
+                        0.0
+                    };
+                    fv += g * (uvij.dot(&rij) / (r2 + eta2) * vj * mu_ij);
+                } else {
+                    fv += g * (uvij.dot(&rij) / (r2 + eta2) * vj);
+                }
             }
             if XSPH {
-                // m_j / rho_bar_ij with m_j = V_j rho_j; walls are left out (fluid = 0).
+                // m_j / rho_bar_ij with m_j = V_j rho_j; fixed particles are left out.
                 xs += (pj.vel - pi.vel) * (pj.fluid * vj * pj.rho * w / (0.5 * (pi.rho + pj.rho)));
             }
         }
@@ -344,38 +511,63 @@ impl<K: SphKernel> Pass<'_, K> {
             drho: pi.rho * div + dif_c * dif,
             xsph: xs * xsph_eps,
         };
-        (rates, m)
+        (rates, m, conduction * inv_rho)
     }
 }
 
-/// The parallel loop over the particles: each writes its own rates (and moments) once.
+/// The parallel loop over the particles: each writes its own rates (and moments, and
+/// conduction rate) once.
 fn rates_pass<
     K: SphKernel,
     const VISC: bool,
+    const VAR_MU: bool,
     const ART: bool,
     const DELTA: bool,
     const TENSILE: bool,
     const XSPH: bool,
     const MOM: bool,
+    const HEAT: bool,
 >(
     pass: &Pass<'_, K>,
-    out: &mut [Rates],
-    moments: &mut [Moments],
+    outs: Outputs<'_>,
 ) {
-    let particle =
-        |i: usize, pi: &FluidPoint| pass.particle::<VISC, ART, DELTA, TENSILE, XSPH, MOM>(i, pi);
-    if MOM {
-        out.par_iter_mut()
+    let particle = |i: usize, pi: &FluidPoint| {
+        pass.particle::<VISC, VAR_MU, ART, DELTA, TENSILE, XSPH, MOM, HEAT>(i, pi)
+    };
+    let Outputs {
+        rates,
+        moments,
+        heat,
+    } = outs;
+    let points = pass.points.par_iter();
+    match (MOM, HEAT) {
+        (true, true) => rates
+            .par_iter_mut()
             .zip(moments.par_iter_mut())
-            .zip(pass.points.par_iter())
+            .zip(heat.par_iter_mut())
+            .zip(points)
             .enumerate()
             .with_min_len(crate::PAIR_LOOP_MIN_LEN)
-            .for_each(|(i, ((o, m), pi))| (*o, *m) = particle(i, pi));
-    } else {
-        out.par_iter_mut()
-            .zip(pass.points.par_iter())
+            .for_each(|(i, (((o, m), h), pi))| (*o, *m, *h) = particle(i, pi)),
+        (true, false) => rates
+            .par_iter_mut()
+            .zip(moments.par_iter_mut())
+            .zip(points)
             .enumerate()
             .with_min_len(crate::PAIR_LOOP_MIN_LEN)
-            .for_each(|(i, (o, pi))| *o = particle(i, pi).0);
+            .for_each(|(i, ((o, m), pi))| (*o, *m, _) = particle(i, pi)),
+        (false, true) => rates
+            .par_iter_mut()
+            .zip(heat.par_iter_mut())
+            .zip(points)
+            .enumerate()
+            .with_min_len(crate::PAIR_LOOP_MIN_LEN)
+            .for_each(|(i, ((o, h), pi))| (*o, _, *h) = particle(i, pi)),
+        (false, false) => rates
+            .par_iter_mut()
+            .zip(points)
+            .enumerate()
+            .with_min_len(crate::PAIR_LOOP_MIN_LEN)
+            .for_each(|(i, (o, pi))| *o = particle(i, pi).0),
     }
 }

@@ -6,7 +6,9 @@
 //! name says, with the paper's equation numbers in the doc comments:
 //! [`kernel`], [`neighbours`], [`fluid`] (Eqs. 4-6), [`boundary`], [`integrate`] (Eqs. 44-48),
 //! [`surface`] (Section 2.3: detection, curvature, surface tension), [`thermal`] (Eqs. 39-40:
-//! conduction), [`monitor`]. A scene is a set of [`Particles`] and the [`Physics`] it switches on;
+//! heat transfer in enthalpy form, the energy audit), [`laser`] (Eqs. 41, 65 and the grid
+//! absorption), [`losses`] (Eqs. 42-43), [`phase`] (melting, solidification, Eq. 56),
+//! [`material`] (temperature-dependent properties, Tables 3-4 as data), [`monitor`]. A scene is a set of [`Particles`] and the [`Physics`] it switches on;
 //! [`Simulation`] advances it.
 
 pub mod boundary;
@@ -14,10 +16,14 @@ pub mod fluid;
 pub mod geometry;
 pub mod integrate;
 pub mod kernel;
+pub mod laser;
+pub mod losses;
+pub mod material;
 pub mod monitor;
 pub mod neighbours;
 pub mod observe;
 pub mod particles;
+pub mod phase;
 pub mod physics;
 pub mod simulation;
 pub mod surface;

@@ -2,8 +2,8 @@
 //!
 //! Every particle has position, velocity, density, pressure, mass, a [`Kind`] and a
 //! stable `id` (its index at creation; particles are re-ordered by cell for locality, the id
-//! follows them). Fields that only some physics needs (temperature, ...) are `Option`s that
-//! are `None` unless a term that reads them is switched on.
+//! follows them). Fields that only some physics needs (temperature, enthalpy, ...) are
+//! `Option`s that are `None` unless a term that reads them is switched on.
 
 use rayon::prelude::*;
 
@@ -13,10 +13,31 @@ use crate::Vec2;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u8)]
 pub enum Kind {
-    /// A fluid (or meltable material) particle that moves with the flow.
+    /// A fluid particle: material that moves with the flow (liquid, or mushy when a phase
+    /// change is on).
     Fluid,
     /// A fixed wall particle (Adami et al. 2012 boundary: pressure and velocity extrapolated).
+    /// Thermally adiabatic, or a Dirichlet boundary at its own temperature
+    /// ([`Particles::dirichlet`]).
     Wall,
+    /// Material below the solidus ([`crate::phase`]): fixed in space and, for the liquid, a
+    /// wall (its pressure and no-slip velocity extrapolated like a wall's); thermally it is
+    /// material: it conducts, absorbs the laser, loses heat, and melts back into `Fluid`.
+    Solid,
+}
+
+impl Kind {
+    /// Material (fluid or solid), as opposed to a wall.
+    #[inline]
+    pub fn is_material(self) -> bool {
+        self != Kind::Wall
+    }
+
+    /// Fixed in space (wall or solid): the boundary of the flow.
+    #[inline]
+    pub fn is_fixed(self) -> bool {
+        self != Kind::Fluid
+    }
 }
 
 /// The particle arrays. All vectors have the same length.
@@ -39,6 +60,17 @@ pub struct Particles {
     pub id: Vec<u32>,
     /// Temperature T (K), present only when a thermal term is on.
     pub temperature: Option<Vec<f64>>,
+    /// Specific enthalpy h (J/kg) of material particles, the state that heat transfer
+    /// integrates (the temperature follows from it, [`crate::thermal::EnthalpyCurve`]);
+    /// present when conduction is on (the simulation sets it from the temperature).
+    pub enthalpy: Option<Vec<f64>>,
+    /// The highest temperature each particle has reached (K), present when a phase change is
+    /// on: the melt-pool boundary is where it passed the melting temperature.
+    pub max_temperature: Option<Vec<f64>>,
+    /// True for the wall particles held at their temperature: a Dirichlet boundary that
+    /// conducts (three layers, as the paper's 300 K sides and bottom). Absent, or false: the
+    /// wall is adiabatic.
+    pub dirichlet: Option<Vec<bool>>,
 }
 
 /// Scratch arrays of [`Particles::permute_with`], one per element type.
@@ -48,6 +80,7 @@ pub struct PermuteBuffers {
     real: Vec<f64>,
     kind: Vec<Kind>,
     id: Vec<u32>,
+    flag: Vec<bool>,
 }
 
 impl PermuteBuffers {
@@ -58,6 +91,7 @@ impl PermuteBuffers {
             + 8 * self.real.capacity()
             + self.kind.capacity()
             + 4 * self.id.capacity()
+            + self.flag.capacity()
     }
 }
 
@@ -95,12 +129,40 @@ impl Particles {
         if let Some(t) = &mut self.temperature {
             t.push(0.0);
         }
+        if let Some(h) = &mut self.enthalpy {
+            h.push(0.0);
+        }
+        if let Some(t) = &mut self.max_temperature {
+            t.push(0.0);
+        }
+        if let Some(d) = &mut self.dirichlet {
+            d.push(false);
+        }
         i
     }
 
     /// Adds the temperature field, every particle at `t0` (K).
     pub fn enable_temperature(&mut self, t0: f64) {
         self.temperature = Some(vec![t0; self.len()]);
+    }
+
+    /// Marks the wall particles for which `select(position)` holds as Dirichlet boundaries held
+    /// at their temperature (the field is added if missing, every other particle adiabatic).
+    pub fn set_dirichlet(&mut self, select: impl Fn(Vec2) -> bool) {
+        let flags = self
+            .dirichlet
+            .get_or_insert_with(|| vec![false; self.pos.len()]);
+        for (i, f) in flags.iter_mut().enumerate() {
+            if self.kind[i] == Kind::Wall && select(self.pos[i]) {
+                *f = true;
+            }
+        }
+    }
+
+    /// Whether particle `i` is a Dirichlet wall.
+    #[inline]
+    pub fn is_dirichlet(&self, i: usize) -> bool {
+        self.dirichlet.as_ref().is_some_and(|d| d[i])
     }
 
     /// Re-orders every array so that new index `k` holds old particle `order[k]`.
@@ -125,8 +187,18 @@ impl Particles {
         apply(&mut self.mass, order, &mut b.real);
         apply(&mut self.kind, order, &mut b.kind);
         apply(&mut self.id, order, &mut b.id);
-        if let Some(t) = &mut self.temperature {
-            apply(t, order, &mut b.real);
+        for field in [
+            &mut self.temperature,
+            &mut self.enthalpy,
+            &mut self.max_temperature,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            apply(field, order, &mut b.real);
+        }
+        if let Some(d) = &mut self.dirichlet {
+            apply(d, order, &mut b.flag);
         }
     }
 
@@ -137,7 +209,11 @@ impl Particles {
             + (self.rho.capacity() + self.pressure.capacity() + self.mass.capacity()) * 8
             + self.kind.capacity()
             + self.id.capacity() * 4
-            + self.temperature.as_ref().map_or(0, |t| t.capacity() * 8)
+            + [&self.temperature, &self.enthalpy, &self.max_temperature]
+                .iter()
+                .map(|f| f.as_ref().map_or(0, |t| t.capacity() * 8))
+                .sum::<usize>()
+            + self.dirichlet.as_ref().map_or(0, |d| d.capacity())
     }
 
     /// The index of each id: `index_of_id()[id] = current index`.
@@ -169,12 +245,21 @@ mod tests {
         }
         p.enable_temperature(300.0);
         p.temperature.as_mut().unwrap()[4] = 400.0;
+        p.enthalpy = Some(vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+        p.max_temperature = Some(vec![10.0, 11.0, 12.0, 13.0, 14.0]);
+        p.set_dirichlet(|x| x.x == 3.0);
         p.permute(&[4, 0, 3, 1, 2]);
         assert_eq!(p.id, vec![4, 0, 3, 1, 2]);
         assert_eq!(p.pos[0].x, 4.0);
         assert_eq!(p.rho[2], 1003.0);
         assert_eq!(p.kind[3], Kind::Wall);
         assert_eq!(p.temperature.as_ref().unwrap()[0], 400.0);
+        assert_eq!(p.enthalpy.as_ref().unwrap()[2], 3.0);
+        assert_eq!(p.max_temperature.as_ref().unwrap()[4], 12.0);
+        assert_eq!(
+            p.dirichlet.as_ref().unwrap(),
+            &vec![false, false, true, false, false]
+        );
         assert_eq!(p.index_of_id(), vec![1, 3, 4, 2, 0]);
     }
 }

@@ -8,7 +8,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::Vec2;
 use crate::kernel::KernelKind;
+use crate::laser::Laser;
+use crate::losses::Losses;
+use crate::phase::PhaseChange;
 use crate::surface::SurfacePhysics;
+
+pub use crate::material::Property;
 
 /// Everything a scene chooses about the equations it solves.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,9 +42,17 @@ pub struct Physics {
     pub tensile_correction: Option<TensileCorrection>,
     /// Surface physics (detection, surface tension, ...), Section 2.3.
     pub surface: Option<SurfacePhysics>,
-    /// Heat conduction, Eq. (39)-(40) without the laser and the losses; `None` leaves the
-    /// temperature (if any) as the scene sets it.
+    /// Heat transfer, Eqs. (39)-(40) in enthalpy form ([`crate::thermal`]): conduction and the
+    /// heat capacity (latent heat included); `None` leaves the temperature (if any) as the
+    /// scene sets it. The laser, the losses and the phase change need it.
     pub conduction: Option<Conduction>,
+    /// The laser source, Eqs. (41) and (65), absorbed by a grid ([`crate::laser`]).
+    pub laser: Option<Laser>,
+    /// Convection, radiation and evaporation of the free surface, Eqs. (42)-(43)
+    /// ([`crate::losses`]).
+    pub losses: Option<Losses>,
+    /// Melting and solidification, with the damping of Eq. (56) ([`crate::phase`]).
+    pub phase: Option<PhaseChange>,
     /// Time-step control (Eq. 48).
     pub time_step: TimeStepControl,
     /// Neighbour search settings.
@@ -65,6 +78,9 @@ impl Physics {
             tensile_correction: None,
             surface: None,
             conduction: None,
+            laser: None,
+            losses: None,
+            phase: None,
             time_step: TimeStepControl::default(),
             neighbours: NeighbourSettings::default(),
             density_error_limit: None,
@@ -87,13 +103,31 @@ pub enum Viscosity {
         /// mu (Pa s).
         mu: f64,
     },
+    /// A viscosity mu(T) of each particle's temperature (the mushy ramps of Tables 3-4);
+    /// neighbours at different temperatures interact through the harmonic mean
+    /// 2 mu_i mu_j / (mu_i + mu_j) of Eq. (4). A fixed neighbour (wall or solid) takes the
+    /// fluid particle's own viscosity, so that the no-slip wall shears the liquid with the
+    /// liquid's viscosity. Needs the temperature field.
+    Temperature {
+        /// mu(T) (Pa s), >= 0.
+        mu: Property,
+    },
 }
 
 impl Viscosity {
-    /// The largest kinematic viscosity the model can produce for density `rho` (m^2/s).
+    /// The largest dynamic viscosity the model can produce (Pa s).
     pub fn max_mu(&self) -> f64 {
         match self {
             Self::Constant { mu } => *mu,
+            Self::Temperature { mu } => mu.range().1,
+        }
+    }
+
+    /// The temperature-dependent viscosity, if it is one.
+    pub fn of_temperature(&self) -> Option<&Property> {
+        match self {
+            Self::Constant { .. } => None,
+            Self::Temperature { mu } => Some(mu),
         }
     }
 }
@@ -169,66 +203,6 @@ impl Default for TensileCorrection {
             eps: 0.2,
             exponent: 4,
         }
-    }
-}
-
-/// A material property as a piecewise-linear function of the temperature: linear between the
-/// nodes (T_k, v_k), constant beyond the first and the last (the form of the paper's Tables 3
-/// and 4, whose rows are linear in T over temperature ranges).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Property {
-    nodes: Vec<(f64, f64)>,
-}
-
-impl Property {
-    /// The same value at every temperature.
-    pub fn constant(value: f64) -> Self {
-        Self {
-            nodes: vec![(0.0, value)],
-        }
-    }
-
-    /// Linear between `nodes` (T in K, strictly ascending; finite values), constant outside.
-    pub fn piecewise(nodes: Vec<(f64, f64)>) -> Result<Self, String> {
-        if nodes.is_empty() {
-            return Err("a piecewise property needs at least one (T, value) node".into());
-        }
-        if nodes.iter().any(|(t, v)| !(t.is_finite() && v.is_finite())) {
-            return Err(format!("property nodes {nodes:?} must be finite"));
-        }
-        if nodes.windows(2).any(|w| !(w[1].0 > w[0].0)) {
-            return Err(format!(
-                "property nodes {nodes:?} must have strictly ascending temperatures"
-            ));
-        }
-        Ok(Self { nodes })
-    }
-
-    /// The value at temperature `t` (K).
-    #[inline]
-    pub fn at(&self, t: f64) -> f64 {
-        let n = &self.nodes;
-        if n.len() == 1 || t <= n[0].0 {
-            return n[0].1;
-        }
-        let last = n[n.len() - 1];
-        if t >= last.0 {
-            return last.1;
-        }
-        // The segment [T_k, T_k+1] that holds t (few nodes: a linear scan).
-        let k = n.iter().position(|node| node.0 > t).unwrap_or(n.len()) - 1;
-        let ((t0, v0), (t1, v1)) = (n[k], n[k + 1]);
-        v0 + (v1 - v0) * (t - t0) / (t1 - t0)
-    }
-
-    /// The smallest and the largest value at any temperature (at the nodes, the function being
-    /// piecewise linear).
-    pub fn range(&self) -> (f64, f64) {
-        self.nodes
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), n| {
-                (lo.min(n.1), hi.max(n.1))
-            })
     }
 }
 

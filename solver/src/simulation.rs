@@ -1,18 +1,28 @@
 //! A running simulation: particles, the physics they obey, and the buffers of the step.
 //!
-//! One step (Eqs. 44-47):
+//! [`Simulation`] is an orchestrator: each stage below is a function of the module that its
+//! physics names, called in this order. One step (Eqs. 44-47):
 //! 1. neighbours: the Verlet list is rebuilt when some particle has moved more than half the
 //!    skin since the last build (checked before each evaluation of the rates: the predictor
 //!    and the step end record it as they move the particles, a separate pass checks after
 //!    any other change); every few rebuilds the particle arrays are re-ordered by cell first;
-//! 2. walls: pressure, density and ghost velocity extrapolated (Adami et al. 2012);
-//! 3. surface: when surface physics is on, the pipeline of [`crate::surface`] gives each
-//!    particle a body acceleration (surface tension, ...);
-//! 4. rates: the fused fluid loop (continuity, momentum, XSPH, tensile correction);
-//! 5. thermal: when conduction is on, dT/dt of Eq. (40) ([`crate::thermal`]);
-//! 6. predictor, a second evaluation at the half step, corrector and step end (the temperature
-//!    with the same scheme);
-//! 7. monitor: non-finite state or a density error above the scene's limit stops the run (the
+//! 2. an evaluation of the rates ([`Simulation::compute_rates`]):
+//!    - boundary: the fixed particles (walls, and solid material) take the pressure, density
+//!      and no-slip velocity extrapolated from the fluid ([`crate::boundary`], Adami et al.);
+//!    - records: the fluid records and, with heat transfer, the heat records
+//!      ([`crate::thermal::pack`]);
+//!    - the pair pass ([`crate::fluid::pair_pass`]): continuity, momentum, XSPH, tensile
+//!      correction, the surface moments and conduction (Eq. 40) in one traversal of the pairs;
+//!    - surface: detection, curvature, tension, Marangoni, recoil ([`crate::surface`]), added
+//!      to the accelerations;
+//!    - heat sources: the laser grid ([`crate::laser`]) and the surface losses
+//!      ([`crate::losses`]), added to dh/dt, over the interval of time the rate is for;
+//! 3. predictor (Eq. 44), a second evaluation at the half step, corrector and step end
+//!    (Eqs. 45-47), the enthalpy with the same scheme ([`crate::thermal::EnthalpyStep`]) and
+//!    the energy audit's books;
+//! 4. phase change ([`crate::phase`]): kinds from the temperature, the damping of Eq. (56),
+//!    the highest temperatures;
+//! 5. monitor: non-finite state or a density error above the scene's limit stops the run (the
 //!    step end's summary answers it without a pass of its own).
 //!
 //! Every buffer is allocated when the simulation is built; the step loop does not allocate
@@ -23,15 +33,15 @@ use std::time::{Duration, Instant};
 
 use crate::Vec2;
 use crate::boundary::{self, WallState};
-use crate::fluid::{self, FluidPoint, FluidTerms, Rates};
+use crate::fluid::{self, FluidPoint, FluidTerms, PassOutputs, Rates};
 use crate::integrate::{self, DtLimit, StepBounds};
 use crate::kernel::Kernel;
 use crate::monitor::{self, SimulationError};
 use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::{Kind, Particles, PermuteBuffers};
 use crate::physics::Physics;
-use crate::surface::SurfaceState;
-use crate::thermal::{self, ThermalPoint};
+use crate::surface::{DetectionSettings, SurfaceState};
+use crate::thermal::{self, EnergyBalance, EnthalpyStep, HeatState};
 use crate::with_kernel;
 
 /// What one step did.
@@ -71,7 +81,8 @@ pub struct PhaseTimes {
     /// The fused fluid pair loop, with pass 1 of the surface pipeline (the moments) when the
     /// scene has surface physics.
     pub fluid: Duration,
-    /// Heat conduction (Eq. 40): packing the thermal records and the pair loop.
+    /// Heat transfer: packing the heat records, the laser grid and the losses (conduction
+    /// itself is summed in the fluid pair loop), the enthalpy stepping and the phase change.
     pub thermal: Duration,
     /// Predictor, corrector and step end.
     pub integrate: Duration,
@@ -114,7 +125,12 @@ pub struct Simulation {
     /// What the step end found while it updated every particle (finiteness, the lowest fluid
     /// density, the largest density error); `None` after any other change to the particles.
     summary: Option<StateSummary>,
-    walls: Vec<u32>,
+    /// The fixed particles (walls and solid material), whose state the boundary extrapolates.
+    fixed: Vec<u32>,
+    /// The particles' kinds have changed since `fixed` was listed (a phase change).
+    kinds_changed: bool,
+    /// The particles were changed from outside (`particles_mut`): kinds, temperatures.
+    changed_outside: bool,
     wall_state: Vec<WallState>,
     pos0: Vec<Vec2>,
     vel0: Vec<Vec2>,
@@ -123,10 +139,10 @@ pub struct Simulation {
     points: Vec<FluidPoint>,
     surface: Option<SurfaceState>,
     body_acc: Vec<Vec2>,
-    thermal_points: Vec<ThermalPoint>,
-    /// dT/dt of every particle (K/s), when conduction is on.
-    temperature_rate: Vec<f64>,
-    temperature0: Vec<f64>,
+    /// Heat transfer's buffers and books, when conduction is on.
+    heat: Option<HeatState>,
+    /// The heat records when only a temperature-dependent viscosity reads them.
+    viscosity_points: Vec<thermal::HeatPoint>,
     last: Option<StepInfo>,
 }
 
@@ -139,6 +155,19 @@ impl Simulation {
         for i in 0..particles.len() {
             particles.pressure[i] = fluid::pressure(particles.rho[i], physics.rho0, physics.c0);
         }
+        let heat = physics.conduction.as_ref().map(|c| {
+            let curve = c.enthalpy_curve();
+            if particles.enthalpy.is_none() {
+                thermal::init_enthalpy(&mut particles, &curve);
+            }
+            if let Some(ph) = &physics.phase {
+                if particles.max_temperature.is_none() {
+                    particles.max_temperature = particles.temperature.clone();
+                }
+                ph.apply(&mut particles);
+            }
+            HeatState::new(curve, &particles)
+        });
         let n = particles.len();
         let mut sim = Self {
             particles,
@@ -153,26 +182,24 @@ impl Simulation {
             built_at: Vec::with_capacity(n),
             moved: None,
             summary: None,
-            walls: Vec::new(),
+            fixed: Vec::new(),
+            kinds_changed: false,
+            changed_outside: false,
             wall_state: Vec::new(),
             pos0: vec![Vec2::zeros(); n],
             vel0: vec![Vec2::zeros(); n],
             rho0: vec![0.0; n],
             rates: vec![Rates::default(); n],
             points: Vec::with_capacity(n),
-            surface: physics.surface.as_ref().map(|_| SurfaceState::default()),
+            surface: (physics.surface.is_some() || physics.losses.is_some())
+                .then(SurfaceState::default),
             body_acc: if physics.surface.is_some() {
                 vec![Vec2::zeros(); n]
             } else {
                 Vec::new()
             },
-            thermal_points: Vec::new(),
-            temperature_rate: Vec::new(),
-            temperature0: if physics.conduction.is_some() {
-                vec![0.0; n]
-            } else {
-                Vec::new()
-            },
+            heat,
+            viscosity_points: Vec::new(),
             last: None,
             physics,
         };
@@ -187,10 +214,28 @@ impl Simulation {
 
     /// Mutable access to the particles, for scenes that prescribe a state between steps.
     /// Changing positions is safe: the neighbour list is checked before every evaluation.
+    ///
+    /// With heat transfer on, the temperature is the field to change: before the next
+    /// evaluation every material particle's enthalpy is set from its temperature again (and
+    /// the kinds from the temperature, with a phase change), and the fixed particles are
+    /// listed again.
     pub fn particles_mut(&mut self) -> &mut Particles {
         self.moved = None;
         self.summary = None;
+        self.changed_outside = true;
         &mut self.particles
+    }
+
+    /// Heat transfer's state (buffers, the last evaluation's powers, the energy audit's
+    /// books), when conduction is on.
+    pub fn heat(&self) -> Option<&HeatState> {
+        self.heat.as_ref()
+    }
+
+    /// The energy audit now: what the laser, the Dirichlet walls and the losses brought in
+    /// or took since the start, against the change of the material's enthalpy.
+    pub fn energy_balance(&self) -> Option<EnergyBalance> {
+        self.heat.as_ref().map(|h| h.balance(&self.particles))
     }
 
     /// The physics.
@@ -232,8 +277,8 @@ impl Simulation {
     /// Re-runs the surface pipeline at the current state (for output) and returns it.
     pub fn analyse_surface(&mut self) -> Option<&SurfaceState> {
         self.ensure_neighbours(false);
-        if self.physics.surface.is_some() {
-            self.evaluate_rates();
+        if self.surface.is_some() {
+            self.evaluate_rates(self.time, self.time, false);
         }
         self.surface.as_ref()
     }
@@ -255,10 +300,10 @@ impl Simulation {
             + size_of::<Rates>() * self.rates.capacity()
             + size_of::<FluidPoint>() * self.points.capacity()
             + size_of::<WallState>() * self.wall_state.capacity()
-            + 4 * self.walls.capacity()
+            + 4 * self.fixed.capacity()
             + v2 * self.body_acc.capacity()
-            + size_of::<ThermalPoint>() * self.thermal_points.capacity()
-            + 8 * (self.temperature_rate.capacity() + self.temperature0.capacity())
+            + size_of::<thermal::HeatPoint>() * self.viscosity_points.capacity()
+            + self.heat.as_ref().map_or(0, |h| h.heap_bytes())
             + self.surface.as_ref().map_or(0, |s| s.heap_bytes())
     }
 
@@ -350,19 +395,24 @@ impl Simulation {
             )));
         }
         let rebuilds_before = self.counters.rebuilds;
+        self.apply_outside_changes();
         self.ensure_neighbours(true);
+        let t0 = self.time;
 
-        // Predictor (Eq. 44), with the rates at t^n; it saves q^n as it goes.
-        self.evaluate_rates();
+        // Predictor (Eq. 44), with the rates at t^n (the heat sources' over the half step it
+        // applies them for); it saves q^n as it goes.
+        self.evaluate_rates(t0, t0 + 0.5 * dt, false);
         let t = Instant::now();
         self.predict(dt);
         self.phases.integrate += t.elapsed();
-        // Corrector (Eq. 45), with the rates at t^{n+1/2}, and the step end (Eq. 46-47).
+        // Corrector (Eq. 45), with the rates at t^{n+1/2} (the heat sources' over the whole
+        // step), and the step end (Eq. 46-47).
         self.ensure_neighbours(false);
-        self.evaluate_rates();
+        self.evaluate_rates(t0, t0 + dt, true);
         let t = Instant::now();
         self.correct_and_finish(dt);
         self.phases.integrate += t.elapsed();
+        self.change_phase();
 
         self.time += dt;
         self.counters.steps += 1;
@@ -463,22 +513,75 @@ impl Simulation {
         self.built_at.clear();
         self.built_at.extend_from_slice(&self.particles.pos);
         self.moved = Some(false);
-        self.walls.clear();
-        self.walls.extend(
-            (0..self.particles.len() as u32)
-                .filter(|&i| self.particles.kind[i as usize] == Kind::Wall),
-        );
+        self.list_fixed();
         self.counters.rebuilds += 1;
     }
 
+    /// Lists the fixed particles (walls, solids) and the Dirichlet walls (their indices change
+    /// with a re-ordering, the set with a phase change).
+    fn list_fixed(&mut self) {
+        let p = &self.particles;
+        self.fixed.clear();
+        self.fixed
+            .extend((0..p.len() as u32).filter(|&i| p.kind[i as usize].is_fixed()));
+        if let Some(h) = &mut self.heat {
+            h.dirichlet.clear();
+            h.dirichlet
+                .extend((0..p.len() as u32).filter(|&i| p.is_dirichlet(i as usize)));
+        }
+        self.kinds_changed = false;
+    }
+
+    /// After `particles_mut`: the enthalpy from the temperature, the kinds from the
+    /// temperature (with a phase change), the fixed particles listed again.
+    fn apply_outside_changes(&mut self) {
+        if !self.changed_outside {
+            return;
+        }
+        self.changed_outside = false;
+        if let Some(h) = &self.heat {
+            let curve = &h.curve;
+            let p = &mut self.particles;
+            if let (Some(t), Some(e)) = (&p.temperature, &mut p.enthalpy) {
+                for i in 0..t.len() {
+                    if p.kind[i].is_material() {
+                        e[i] = curve.enthalpy(t[i]);
+                    }
+                }
+            }
+            if let Some(ph) = &self.physics.phase {
+                ph.apply(&mut self.particles);
+            }
+        }
+        self.list_fixed();
+    }
+
     /// Evaluates the rates at the current state without stepping (for tests and probes).
+    /// The heat sources are taken at the current instant.
     pub fn compute_rates(&mut self) -> &[Rates] {
+        self.apply_outside_changes();
         self.ensure_neighbours(false);
-        self.evaluate_rates();
+        self.evaluate_rates(self.time, self.time, false);
         &self.rates
     }
 
-    fn evaluate_rates(&mut self) {
+    /// One evaluation of every rate at the current state; the heat sources are averaged over
+    /// [t0, t1] (the interval the rate will be applied over) and, with `book`, their powers are
+    /// summed for the energy audit.
+    fn evaluate_rates(&mut self, t0: f64, t1: f64, book: bool) {
+        if self.kinds_changed {
+            self.list_fixed();
+        }
+        self.extrapolate_fixed();
+        self.pack_records();
+        self.pair_pass();
+        self.surface_forces();
+        self.heat_sources(t0, t1, book);
+    }
+
+    /// Boundary: the pressure, density and no-slip velocity of every fixed particle (wall or
+    /// solid) extrapolated from the fluid (Adami et al. 2012).
+    fn extrapolate_fixed(&mut self) {
         let t = Instant::now();
         let physics = &self.physics;
         with_kernel!(self.kernel, |k| {
@@ -486,93 +589,155 @@ impl Simulation {
                 &k,
                 &self.particles,
                 &self.neighbours,
-                &self.walls,
+                &self.fixed,
                 physics.gravity,
                 physics.rho0,
                 physics.c0,
                 &mut self.wall_state,
             );
         });
-        for (s, &w) in self.wall_state.iter().zip(&self.walls) {
+        for (s, &w) in self.wall_state.iter().zip(&self.fixed) {
             self.particles.pressure[w as usize] = s.pressure;
             self.particles.rho[w as usize] = s.rho;
         }
+        self.phases.walls += t.elapsed();
+    }
+
+    /// The records the pair pass reads: the fluid records (fixed particles with their no-slip
+    /// velocity for the viscous term) and the heat records.
+    fn pack_records(&mut self) {
+        let t = Instant::now();
         fluid::pack(&self.particles, &mut self.points);
-        if physics.viscosity.is_some() {
-            for (s, &w) in self.wall_state.iter().zip(&self.walls) {
+        if self.physics.viscosity.is_some() {
+            for (s, &w) in self.wall_state.iter().zip(&self.fixed) {
                 self.points[w as usize].visc_vel = s.ghost_vel;
             }
         }
         self.phases.walls += t.elapsed();
-        let terms = self.terms;
-        match (&physics.surface, &mut self.surface) {
-            (Some(sp), Some(state)) => {
-                // The fluid pass also sums pass 1 of the surface pipeline; the surface forces
-                // are added to the rates after the pipeline (the same additions in the same
-                // order as a body force inside the pass).
-                let t = Instant::now();
-                with_kernel!(self.kernel, |k| {
-                    fluid::fluid_rates_and_moments(
-                        &k,
-                        &terms,
-                        &self.points,
-                        &self.neighbours,
-                        &mut self.rates,
-                        &mut state.moments,
-                    );
-                });
-                self.phases.fluid += t.elapsed();
-                let t = Instant::now();
-                self.body_acc.fill(Vec2::zeros());
-                with_kernel!(self.kernel, |k| {
-                    state.evaluate_from_moments(
-                        &k,
-                        &self.particles,
-                        &self.neighbours,
-                        sp,
-                        &mut self.body_acc,
-                    )
-                });
-                self.rates
-                    .par_iter_mut()
-                    .zip(self.body_acc.par_iter())
-                    .zip(self.particles.kind.par_iter())
-                    .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
-                    .for_each(|((r, b), k)| {
-                        if *k == Kind::Fluid {
-                            r.acc += *b;
-                        }
-                    });
-                self.phases.surface += t.elapsed();
+        let viscosity = self
+            .physics
+            .viscosity
+            .as_ref()
+            .and_then(|v| v.of_temperature());
+        let t = Instant::now();
+        match (&self.physics.conduction, &mut self.heat) {
+            (Some(c), Some(h)) => {
+                thermal::pack(
+                    &self.particles,
+                    Some(&c.conductivity),
+                    viscosity,
+                    &mut h.points,
+                );
             }
             _ => {
-                let t = Instant::now();
-                with_kernel!(self.kernel, |k| {
-                    fluid::fluid_rates(
-                        &k,
-                        &terms,
-                        &self.points,
-                        &self.neighbours,
-                        None,
-                        &mut self.rates,
-                    );
-                });
-                self.phases.fluid += t.elapsed();
+                if viscosity.is_some() {
+                    thermal::pack(&self.particles, None, viscosity, &mut self.viscosity_points);
+                }
             }
         }
-        if let Some(conduction) = &physics.conduction {
-            let t = Instant::now();
-            thermal::pack(&self.particles, conduction, &mut self.thermal_points);
+        self.phases.thermal += t.elapsed();
+    }
+
+    /// The fused pair pass: the fluid rates, the surface moments when a surface stage needs
+    /// them, and conduction when heat transfer is on.
+    fn pair_pass(&mut self) {
+        let t = Instant::now();
+        let terms = self.terms;
+        let (heat_points, heat_rate) = match &mut self.heat {
+            Some(h) => (Some(h.points.as_slice()), Some(&mut h.rate)),
+            None => (
+                (!self.viscosity_points.is_empty()).then_some(self.viscosity_points.as_slice()),
+                None,
+            ),
+        };
+        let extra = PassOutputs {
+            moments: self.surface.as_mut().map(|s| &mut s.moments),
+            heat_rate,
+        };
+        with_kernel!(self.kernel, |k| {
+            fluid::pair_pass(
+                &k,
+                &terms,
+                &self.points,
+                heat_points,
+                &self.neighbours,
+                None,
+                &mut self.rates,
+                extra,
+            );
+        });
+        self.phases.fluid += t.elapsed();
+    }
+
+    /// Surface: detection (when a scheme or the losses need the surface set), then the
+    /// surface forces added to the fluid's accelerations (the same additions in the same order
+    /// as a body force inside the pass).
+    fn surface_forces(&mut self) {
+        let Some(state) = &mut self.surface else {
+            return;
+        };
+        let t = Instant::now();
+        let physics = &self.physics;
+        let default_detection = DetectionSettings::default();
+        let detection = match &physics.surface {
+            Some(sp) if sp.needs_detection() || physics.losses.is_some() => Some(&sp.detection),
+            Some(_) => None,
+            None => Some(&default_detection),
+        };
+        with_kernel!(self.kernel, |k| {
+            state.classify_from_moments(&k, &self.particles, &self.neighbours, detection)
+        });
+        if let Some(sp) = &physics.surface {
+            self.body_acc.fill(Vec2::zeros());
             with_kernel!(self.kernel, |k| {
-                thermal::conduction_rates(
+                state.apply_forces(
                     &k,
-                    &self.thermal_points,
+                    &self.particles,
                     &self.neighbours,
-                    &mut self.temperature_rate,
+                    sp,
+                    &mut self.body_acc,
                 )
             });
-            self.phases.thermal += t.elapsed();
+            self.rates
+                .par_iter_mut()
+                .zip(self.body_acc.par_iter())
+                .zip(self.particles.kind.par_iter())
+                .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
+                .for_each(|((r, b), k)| {
+                    if *k == Kind::Fluid {
+                        r.acc += *b;
+                    }
+                });
         }
+        self.phases.surface += t.elapsed();
+    }
+
+    /// Heat sources: the laser's power over [t0, t1] into the columns' topmost particles, the
+    /// surface losses; with `book`, the evaluation's total powers for the audit.
+    fn heat_sources(&mut self, t0: f64, t1: f64, book: bool) {
+        let Some(h) = &mut self.heat else {
+            return;
+        };
+        let t = Instant::now();
+        let physics = &self.physics;
+        let laser = match &physics.laser {
+            Some(l) => l.absorb(&self.particles, t0, t1, &mut h.absorption, &mut h.rate),
+            None => (0.0, 0.0),
+        };
+        if let (Some(losses), Some(s)) = (&physics.losses, &self.surface) {
+            losses.apply(
+                &self.particles,
+                &s.class,
+                physics.rho0,
+                physics.dx,
+                &mut h.losses,
+                &mut h.rate,
+            );
+        }
+        if book {
+            h.sum_powers(&self.particles, laser);
+        }
+        self.phases.thermal += t.elapsed();
     }
 
     /// Predictor (Eq. 44): q^{n+1/2} = q^n + dt/2 rate(q^n); positions move with u^n plus
@@ -610,21 +775,12 @@ impl Simulation {
                 moved_too_far(*x, *b, half_skin2)
             })
             .reduce(|| false, |a, b| a | b);
-        if self.physics.conduction.is_some()
-            && let Some(temperature) = &mut p.temperature
-        {
-            temperature
-                .par_iter_mut()
-                .zip(self.temperature0.par_iter_mut())
-                .zip(self.temperature_rate.par_iter())
-                .zip(p.kind.par_iter())
-                .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
-                .for_each(|(((t, t0), dt_dt), k)| {
-                    *t0 = *t;
-                    if *k == Kind::Fluid {
-                        *t = *t0 + dt_dt * half;
-                    }
-                });
+        if let Some(h) = &mut self.heat {
+            let step = EnthalpyStep {
+                curve: &h.curve,
+                rate: &h.rate,
+            };
+            step.predict(p, &mut h.h0, half);
         }
         self.moved = Some(moved);
         self.summary = None;
@@ -676,28 +832,31 @@ impl Simulation {
                 |a, b| (a.0 | b.0, a.1.merge(b.1)),
             );
         let mut summary = summary;
-        if self.physics.conduction.is_some()
-            && let Some(temperature) = &mut p.temperature
-        {
-            let finite = temperature
-                .par_iter_mut()
-                .zip(self.temperature0.par_iter())
-                .zip(self.temperature_rate.par_iter())
-                .zip(p.kind.par_iter())
-                .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
-                .map(|(((t, t0), dt_dt), k)| {
-                    if *k != Kind::Fluid {
-                        return true;
-                    }
-                    let t_half = *t0 + dt_dt * half;
-                    *t = 2.0 * t_half - *t0;
-                    t.is_finite()
-                })
-                .reduce(|| true, |a, b| a & b);
-            summary.finite &= finite;
+        if let Some(h) = &mut self.heat {
+            let step = EnthalpyStep {
+                curve: &h.curve,
+                rate: &h.rate,
+            };
+            summary.finite &= step.correct(p, &h.h0, half);
+            let powers = h.powers;
+            h.audit.add(&powers, dt);
         }
         self.moved = Some(moved);
         self.summary = Some(summary);
+    }
+
+    /// Phase change at the step end ([`crate::phase`]): kinds from the new temperatures, the
+    /// damping of Eq. (56), the highest temperatures. A change of kind lists the fixed
+    /// particles again before the next evaluation.
+    fn change_phase(&mut self) {
+        let Some(ph) = &self.physics.phase else {
+            return;
+        };
+        let t = Instant::now();
+        if ph.apply(&mut self.particles) {
+            self.kinds_changed = true;
+        }
+        self.phases.thermal += t.elapsed();
     }
 }
 
@@ -750,6 +909,56 @@ impl StateSummary {
 #[inline]
 fn moved_too_far(x: Vec2, built_at: Vec2, half_skin2: f64) -> bool {
     (x - built_at).norm_squared() > half_skin2 || !(x.x.is_finite() && x.y.is_finite())
+}
+
+/// What a laser must satisfy: alpha in [0, 1], a grid of at least one column of positive
+/// width, a beam of positive size and power, a finite speed.
+fn validate_laser(l: &crate::laser::Laser) -> Result<(), String> {
+    use crate::laser::Beam;
+    if !(l.absorptivity >= 0.0 && l.absorptivity <= 1.0) {
+        return Err(format!("absorptivity {} must be in [0, 1]", l.absorptivity));
+    }
+    if !(l.grid.width > 0.0
+        && l.grid.width.is_finite()
+        && l.grid.columns > 0
+        && l.grid.x_min.is_finite())
+    {
+        return Err(format!(
+            "the grid needs a positive column width (got {} m) and at least one column (got {})",
+            l.grid.width, l.grid.columns
+        ));
+    }
+    let (start, end) = l.beam.on_interval();
+    if !(start.is_finite() && end >= start) {
+        return Err(format!(
+            "the beam is on from {start} s to {end} s: it must end after it starts"
+        ));
+    }
+    let ok = match l.beam {
+        Beam::Pulse {
+            energy,
+            duration,
+            centre,
+            radius,
+            ..
+        } => energy >= 0.0 && duration > 0.0 && radius > 0.0 && centre.is_finite(),
+        Beam::Moving {
+            power,
+            radius,
+            x0,
+            speed,
+            ..
+        } => power >= 0.0 && radius > 0.0 && x0.is_finite() && speed.is_finite(),
+        Beam::Uniform { intensity, .. } => intensity.is_finite() && intensity >= 0.0,
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "beam {:?}: energy or power >= 0, radius and duration > 0, finite",
+            l.beam
+        ))
+    }
 }
 
 fn validate(particles: &Particles, physics: &Physics) -> Result<(), SimulationError> {
@@ -805,8 +1014,75 @@ fn validate(particles: &Particles, physics: &Physics) -> Result<(), SimulationEr
             ));
         }
     }
-    if particles.count(Kind::Fluid) == 0 {
-        return bad("the scene has no fluid particle".into());
+    let needs_heat = [
+        (physics.laser.is_some(), "the laser"),
+        (physics.losses.is_some(), "the surface losses"),
+        (physics.phase.is_some(), "the phase change"),
+    ];
+    for (on, what) in needs_heat {
+        if on && physics.conduction.is_none() {
+            return bad(format!(
+                "{what} acts through the enthalpy: switch heat transfer (Physics::conduction) on"
+            ));
+        }
+    }
+    if let Some(mu) = physics.viscosity.as_ref().and_then(|v| v.of_temperature()) {
+        if particles.temperature.is_none() {
+            return bad(
+                "the viscosity depends on the temperature, and the particles have none \
+                 (Particles::enable_temperature)"
+                    .into(),
+            );
+        }
+        if !(mu.range().0 >= 0.0) {
+            return bad(format!(
+                "viscosity {} Pa s somewhere in its table: it must be >= 0",
+                mu.range().0
+            ));
+        }
+    }
+    if let Some(l) = &physics.laser {
+        validate_laser(l).map_err(|m| SimulationError::InvalidScene(format!("laser: {m}")))?;
+    }
+    if let Some(ph) = &physics.phase {
+        if !(ph.solidus < ph.liquidus && ph.solidus > 0.0) {
+            return bad(format!(
+                "phase change: the solidus {} K must be above 0 K and below the liquidus {} K",
+                ph.solidus, ph.liquidus
+            ));
+        }
+        if !(ph.damping >= 0.0) {
+            return bad(format!("phase change: damping {} must be >= 0", ph.damping));
+        }
+    }
+    if let Some(l) = &physics.losses {
+        if !(l.emissivity >= 0.0 && l.emissivity <= 1.0 && l.convection_coefficient >= 0.0) {
+            return bad(format!(
+                "losses: emissivity {} must be in [0, 1] and h_c {} W/(m^2 K) >= 0",
+                l.emissivity, l.convection_coefficient
+            ));
+        }
+        if !(l.ambient_temperature > 0.0) {
+            return bad(format!(
+                "losses: ambient temperature {} K must be positive",
+                l.ambient_temperature
+            ));
+        }
+    }
+    if let Some(d) = &particles.dirichlet {
+        if d.len() != particles.len() {
+            return bad("the Dirichlet flags must have one entry per particle".into());
+        }
+        if particles.temperature.is_none() && d.iter().any(|f| *f) {
+            return bad("Dirichlet walls need the temperature field".into());
+        }
+    }
+    let material = particles.kind.iter().filter(|k| k.is_material()).count();
+    if material == 0 {
+        return bad("the scene has no fluid or solid particle".into());
+    }
+    if physics.phase.is_none() && particles.count(Kind::Solid) > 0 {
+        return bad("solid particles need a phase change (Physics::phase)".into());
     }
     for i in 0..particles.len() {
         if !(particles.mass[i] > 0.0 && particles.rho[i] > 0.0) {

@@ -25,7 +25,7 @@ use crate::DIM;
 use crate::Vec2;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
-use crate::particles::{Kind, Particles};
+use crate::particles::Particles;
 
 /// The set a particle belongs to (Fig. 2 of the paper).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -99,7 +99,7 @@ pub fn detect_with<K: SphKernel>(
         .enumerate()
         .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
-            *o = if p.kind[i] == Kind::Fluid
+            *o = if p.kind[i].is_material()
                 && is_surface(
                     i,
                     h,
@@ -123,7 +123,7 @@ pub fn detect_with<K: SphKernel>(
         .enumerate()
         .with_min_len(crate::PAIR_LOOP_MIN_LEN)
         .for_each(|(i, o)| {
-            if *o == SurfaceClass::Inner && p.kind[i] == Kind::Fluid {
+            if *o == SurfaceClass::Inner && p.kind[i].is_material() {
                 let ri = p.pos[i];
                 let near = neighbours.of(i).iter().any(|&j| {
                     surface[j as usize] && (p.pos[j as usize] - ri).norm_squared() < support2
@@ -187,6 +187,7 @@ mod tests {
     use crate::geometry::{lattice_block, lattice_disc};
     use crate::kernel::CubicSpline;
     use crate::neighbours::CellList;
+    use crate::particles::Kind;
 
     fn classify(points: &[Vec2], walls: &[Vec2], dx: f64) -> (Particles, Vec<SurfaceClass>) {
         let mut p = Particles::new();

@@ -272,6 +272,33 @@ impl SurfaceState {
         self.apply(kernel, p, neighbours, physics, acc);
     }
 
+    /// Normals and (if `detection` is given) the surface set, when `self.moments` already holds
+    /// pass 1 for `p` (the first half of [`evaluate_from_moments`](Self::evaluate_from_moments),
+    /// for a simulation whose losses need the surface set with or without surface forces).
+    pub fn classify_from_moments<K: SphKernel>(
+        &mut self,
+        kernel: &K,
+        p: &Particles,
+        neighbours: &NeighbourList,
+        detection: Option<&DetectionSettings>,
+    ) {
+        assert_eq!(self.moments.len(), p.len(), "pass 1 of these particles");
+        self.classify(kernel, p, neighbours, detection);
+    }
+
+    /// The surface forces after [`classify_from_moments`](Self::classify_from_moments) (the
+    /// second half of [`evaluate_from_moments`](Self::evaluate_from_moments)), added to `acc`.
+    pub fn apply_forces<K: SphKernel>(
+        &mut self,
+        kernel: &K,
+        p: &Particles,
+        neighbours: &NeighbourList,
+        physics: &SurfacePhysics,
+        acc: &mut [Vec2],
+    ) {
+        self.apply(kernel, p, neighbours, physics, acc);
+    }
+
     /// The schemes after the analysis: curvature and tension, the temperature gradient and the
     /// Marangoni force, the recoil pressure.
     fn apply<K: SphKernel>(
