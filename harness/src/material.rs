@@ -15,7 +15,8 @@
 //! tension a linear `{"value_N_per_m", "slope_N_per_m_K", "reference_K"}`, whose slope must be
 //! minus the printed Marangoni coefficient (the table lists its magnitude).
 
-use meltsph::material::{Material, Piece, Property};
+use meltsph::material::Material;
+use meltsph::property::{Piece, Property};
 use meltsph::surface::SigmaModel;
 use serde::Deserialize;
 use std::collections::BTreeMap;

@@ -511,7 +511,8 @@ impl<K: SphKernel> Pass<'_, K> {
             drho: pi.rho * div + dif_c * dif,
             xsph: xs * xsph_eps,
         };
-        (rates, m, conduction * inv_rho)
+        // Divided (not times 1/rho) as `thermal::conduction_rates` does: the same bits.
+        (rates, m, conduction / pi.rho)
     }
 }
 

@@ -13,7 +13,7 @@ use crate::losses::Losses;
 use crate::phase::PhaseChange;
 use crate::surface::SurfacePhysics;
 
-pub use crate::material::Property;
+pub use crate::property::Property;
 
 /// Everything a scene chooses about the equations it solves.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

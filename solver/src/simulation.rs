@@ -166,7 +166,9 @@ impl Simulation {
                 }
                 ph.apply(&mut particles);
             }
-            HeatState::new(curve, &particles)
+            let mut h = HeatState::new(curve, &particles);
+            h.dirichlet.reserve(particles.len());
+            h
         });
         let n = particles.len();
         let mut sim = Self {
@@ -182,7 +184,8 @@ impl Simulation {
             built_at: Vec::with_capacity(n),
             moved: None,
             summary: None,
-            fixed: Vec::new(),
+            // Every particle could become fixed (solidify): the list never outgrows this.
+            fixed: Vec::with_capacity(n),
             kinds_changed: false,
             changed_outside: false,
             wall_state: Vec::new(),

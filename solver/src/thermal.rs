@@ -47,10 +47,10 @@ use crate::fluid::FluidPoint;
 use crate::kernel::SphKernel;
 use crate::laser::Absorption;
 use crate::losses::LossPower;
-use crate::material::{Piece, Property};
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};
 use crate::physics::Conduction;
+use crate::property::{Piece, Property};
 
 /// The specific enthalpy h(T) = int_0^T c_p(T') dT' (J/kg) of a heat capacity, and its inverse.
 ///

@@ -1,0 +1,373 @@
+//! Integration tests of heat transfer in a simulation: the energy audit closes with the laser,
+//! the losses, Dirichlet walls and melting; mass is conserved exactly; a pulse is integrated
+//! exactly however the steps fall; a step does not jump over a narrow phase-change band; the
+//! fused conduction is the standalone sum; 1 and 2 threads agree bitwise.
+
+use meltsph::fluid::{self, FluidTerms, PassOutputs};
+use meltsph::geometry::{lattice_block, tank_walls};
+use meltsph::kernel::{CubicSpline, SphKernel};
+use meltsph::laser::{AbsorptionGrid, Beam, Laser};
+use meltsph::losses::Losses;
+use meltsph::neighbours::NeighbourList;
+use meltsph::phase::PhaseChange;
+use meltsph::physics::{Conduction, Viscosity};
+use meltsph::property::{Piece, Property};
+use meltsph::surface::{
+    CurvatureScheme, GradientScheme, Marangoni, Recoil, SigmaModel, SurfacePhysics,
+};
+use meltsph::thermal::{self, EnthalpyCurve};
+use meltsph::{Kind, Particles, Physics, Simulation, Vec2, observe};
+
+const RHO: f64 = 4420.0;
+const CP: f64 = 700.0;
+const DX: f64 = 4e-6;
+
+/// A heat capacity c with a band [tm - band/2, tm + band/2] carrying latent heat `l`.
+fn cp_with_band(c: f64, tm: f64, band: f64, l: f64) -> Property {
+    let p = |from, a| Piece {
+        from,
+        a,
+        b: 0.0,
+        t0: 0.0,
+    };
+    Property::from_pieces(
+        vec![
+            p(1.0, c),
+            p(tm - 0.5 * band, c + l / band),
+            p(tm + 0.5 * band, c),
+        ],
+        10_000.0,
+    )
+    .unwrap()
+}
+
+/// A slab of material [0, nx dx] x [-ny dx, 0] at 300 K on three layers of Dirichlet walls at
+/// 300 K (bottom), with adiabatic side walls; melting at 1900 K over a 100 K band.
+fn slab(nx: usize, ny: usize) -> (Particles, Physics) {
+    let mut p = Particles::new();
+    let (w, d) = (nx as f64 * DX, ny as f64 * DX);
+    for x in lattice_block(Vec2::new(0.0, -d), Vec2::new(w, 0.0), DX) {
+        p.push(Kind::Fluid, x, Vec2::zeros(), RHO, RHO * DX * DX);
+    }
+    for x in tank_walls(Vec2::new(0.0, -d), Vec2::new(w, 0.0), DX, 3, true) {
+        p.push(Kind::Wall, x, Vec2::zeros(), RHO, RHO * DX * DX);
+    }
+    p.enable_temperature(300.0);
+    p.set_dirichlet(|x| x.y < -d);
+    let mut ph = Physics::new(DX, RHO, 50.0);
+    ph.viscosity = Some(Viscosity::Temperature {
+        mu: Property::piecewise(vec![(1850.0, 0.05), (1950.0, 0.005)]).unwrap(),
+    });
+    ph.conduction = Some(Conduction {
+        conductivity: Property::piecewise(vec![(300.0, 10.0), (1900.0, 30.0)]).unwrap(),
+        heat_capacity: cp_with_band(CP, 1900.0, 100.0, 2.9e5),
+    });
+    ph.phase = Some(PhaseChange::new(1900.0, 100.0, 2.9e5));
+    ph.losses = Some(Losses {
+        ambient_temperature: 300.0,
+        convection_coefficient: 20.0,
+        emissivity: 0.45,
+        evaporation: Some(Recoil::new(9.83e6, 0.04585, 3533.0)),
+    });
+    ph.laser = Some(Laser {
+        beam: Beam::Pulse {
+            energy: 2e-4,
+            duration: 0.7e-6,
+            start: 0.13e-6,
+            centre: 0.5 * w,
+            radius: 0.15 * w,
+        },
+        absorptivity: 0.6,
+        grid: AbsorptionGrid::covering(0.0, w, DX),
+    });
+    (p, ph)
+}
+
+fn material_mass(p: &Particles) -> f64 {
+    (0..p.len())
+        .filter(|&i| p.kind[i].is_material())
+        .map(|i| p.mass[i])
+        .sum()
+}
+
+#[test]
+fn the_energy_audit_closes_with_laser_losses_dirichlet_walls_and_melting() {
+    let (mut p, ph) = slab(60, 20);
+    // The Dirichlet bottom at 800 K heats the slab from below while the pulse heats the top.
+    for i in 0..p.len() {
+        if p.is_dirichlet(i) {
+            p.temperature.as_mut().unwrap()[i] = 800.0;
+        }
+    }
+    let mass0 = material_mass(&p);
+    let mut sim = Simulation::new(p, ph).unwrap();
+    // Everything starts solid at 300 K.
+    assert_eq!(sim.particles().count(Kind::Fluid), 0);
+    let mut melted_during = 0;
+    while sim.time() < 2.0e-6 {
+        sim.step().unwrap();
+        melted_during = melted_during.max(sim.particles().count(Kind::Fluid));
+    }
+    let p = sim.particles();
+    let b = sim.energy_balance().unwrap();
+    let a = b.audit;
+    // The pulse is over and was absorbed whole: every column has material, and the beam's
+    // tails beyond the grid (3.33 radii from the centre) carry erfc(sqrt(2) 3.33) = 2.7e-11 of
+    // it.
+    let laser = sim.physics().laser.as_ref().unwrap();
+    let delivered = laser.absorptivity * laser.beam_energy(0.0, 2.0e-6);
+    assert!(
+        (a.laser / delivered - 1.0).abs() < 1e-10,
+        "{} vs {delivered}",
+        a.laser
+    );
+    assert!(a.laser < delivered);
+    // Heat came in through the Dirichlet bottom and left through the surface (losses,
+    // evaporation).
+    assert!(a.dirichlet < 0.0, "{a:?}");
+    assert!(a.convection > 0.0 && a.radiation > 0.0 && a.evaporation > 0.0);
+    // The books close to round-off.
+    assert!(
+        b.residual().abs() < 1e-10 * a.laser,
+        "residual {} of {} J/m absorbed ({:?})",
+        b.residual(),
+        a.laser,
+        a
+    );
+    assert!(b.error() < 1e-10);
+    // Melting happened, and the record of it stays.
+    let max_t = p.max_temperature.as_ref().unwrap();
+    let ph = sim.physics().phase.as_ref().unwrap();
+    let ever = max_t.iter().filter(|t| ph.ever_melted(**t)).count();
+    assert!(
+        melted_during > 0 && ever > 0,
+        "{melted_during} fluid, {ever} melted"
+    );
+    // Mass is conserved exactly (evaporation takes energy, not mass).
+    assert_eq!(material_mass(p).to_bits(), mass0.to_bits());
+    assert!(a.evaporated_mass > 0.0 && a.evaporated_mass < 1e-6 * mass0);
+}
+
+#[test]
+fn a_step_does_not_jump_over_a_narrow_band() {
+    // One particle under a uniform beam, alone (no neighbour): its enthalpy grows at exactly
+    // P / m. With a band of 1 K and steps that raise T by ~60 K, the particle still spends
+    // L m / P in the band (the apparent heat capacity stepping T would cross it in one step
+    // and keep the latent heat).
+    let mut p = Particles::new();
+    let m = RHO * DX * DX;
+    p.push(
+        Kind::Fluid,
+        Vec2::new(0.5 * DX, -0.5 * DX),
+        Vec2::zeros(),
+        RHO,
+        m,
+    );
+    p.enable_temperature(300.0);
+    let (tm, band, l) = (1000.0, 1.0, 1e5);
+    let mut ph = Physics::new(DX, RHO, 1.0);
+    ph.conduction = Some(Conduction {
+        conductivity: Property::constant(20.0),
+        heat_capacity: cp_with_band(CP, tm, band, l),
+    });
+    ph.phase = Some(PhaseChange::new(tm, band, l));
+    let q = 4e10;
+    ph.laser = Some(Laser {
+        beam: Beam::Uniform {
+            intensity: q,
+            start: 0.0,
+            end: 1.0,
+        },
+        absorptivity: 1.0,
+        grid: AbsorptionGrid::covering(0.0, DX, DX),
+    });
+    let power = q * DX;
+    let curve = EnthalpyCurve::new(&ph.conduction.as_ref().unwrap().heat_capacity);
+    let h0 = curve.enthalpy(300.0);
+    let mut sim = Simulation::new(p, ph).unwrap();
+    let (dt, _) = sim.stable_dt();
+    let rise_per_step = power * dt / (m * CP);
+    assert!(rise_per_step > 50.0 * band, "{rise_per_step} K per step");
+    let mut in_band = 0.0;
+    let t_plateau = l * m / power;
+    while sim.time() < 3.0 * t_plateau {
+        sim.step().unwrap();
+        let t = sim.particles().temperature.as_ref().unwrap()[0];
+        let h = sim.particles().enthalpy.as_ref().unwrap()[0];
+        // The enthalpy is exactly the energy absorbed, the temperature its inverse.
+        let exact = h0 + power * sim.time() / m;
+        assert!((h / exact - 1.0).abs() < 1e-12, "{h} vs {exact}");
+        assert_eq!(t, curve.temperature(h));
+        if (tm - 0.5 * band..=tm + 0.5 * band).contains(&t) {
+            in_band += dt;
+        }
+    }
+    // The time at the band is the latent heat's, to one step.
+    assert!(
+        (in_band - t_plateau).abs() <= 1.0001 * dt,
+        "{in_band} s in the band, {t_plateau} s expected (dt = {dt})"
+    );
+}
+
+#[test]
+fn the_fused_conduction_is_the_standalone_sum() {
+    let (p, mut ph) = slab(30, 12);
+    ph.laser = None;
+    let mut sim = Simulation::new(p, ph).unwrap();
+    // A hot spot, solid and melted material, walls of both kinds.
+    {
+        let p = sim.particles_mut();
+        let t = p.temperature.as_mut().unwrap();
+        for i in 0..t.len() {
+            let x = p.pos[i];
+            if p.kind[i].is_material() {
+                t[i] = 300.0 + 2500.0 * (-((x.x - 60e-6).powi(2) + x.y.powi(2)) / 4e-10).exp();
+            }
+        }
+    }
+    sim.compute_rates();
+    let p = sim.particles();
+    assert!(p.count(Kind::Fluid) > 0 && p.count(Kind::Solid) > 0);
+    let k = CubicSpline::new(sim.physics().h());
+    let list: &NeighbourList = sim.neighbours();
+    let mut points = Vec::new();
+    fluid::pack(p, &mut points);
+    let c = sim.physics().conduction.clone().unwrap();
+    let mut heat = Vec::new();
+    thermal::pack(p, Some(&c.conductivity), None, &mut heat);
+    let mut alone = Vec::new();
+    thermal::conduction_rates(&k, &points, &heat, list, &mut alone);
+    let mut terms_physics = sim.physics().clone();
+    terms_physics.viscosity = None;
+    let terms = FluidTerms::new(&terms_physics, k.w(DX));
+    let mut rates = vec![Default::default(); p.len()];
+    let mut fused = Vec::new();
+    let mut moments = Vec::new();
+    fluid::pair_pass(
+        &k,
+        &terms,
+        &points,
+        Some(&heat),
+        list,
+        None,
+        &mut rates,
+        PassOutputs {
+            moments: Some(&mut moments),
+            heat_rate: Some(&mut fused),
+        },
+    );
+    assert!(alone.iter().any(|r| *r != 0.0));
+    for i in 0..p.len() {
+        assert_eq!(fused[i].to_bits(), alone[i].to_bits(), "particle {i}");
+    }
+    // Solid material has its moments (its free surface is detected), walls do not.
+    for i in 0..p.len() {
+        match p.kind[i] {
+            Kind::Wall => assert_eq!(moments[i].gamma, 0.0),
+            _ => assert!(moments[i].gamma > 0.0),
+        }
+    }
+}
+
+/// A melting slab under a moving beam with every thermal term and the surface forces.
+fn busy_slab() -> (Particles, Physics) {
+    let (p, mut ph) = slab(40, 14);
+    let w = 40.0 * DX;
+    ph.laser = Some(Laser {
+        beam: Beam::Moving {
+            power: 60.0,
+            radius: 0.2 * w,
+            start: 0.0,
+            end: 1.0,
+            x0: 0.3 * w,
+            speed: 20.0,
+        },
+        absorptivity: 0.5,
+        grid: AbsorptionGrid::covering(0.0, w, DX),
+    });
+    let mut surface = SurfacePhysics::tension(1.0, CurvatureScheme::Geometric);
+    surface.sigma = SigmaModel {
+        sigma: 1.0,
+        dsigma_dt: -0.28e-3,
+        t_ref: 1850.0,
+    };
+    surface.marangoni = Some(Marangoni::new(GradientScheme::Interpolation));
+    surface.recoil = Some(Recoil::new(9.83e6, 0.04585, 3533.0));
+    ph.surface = Some(surface);
+    (p, ph)
+}
+
+fn run_busy(threads: usize, steps: usize) -> (Particles, thermal::EnergyBalance) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let (p, ph) = busy_slab();
+        let mut sim = Simulation::new(p, ph).unwrap();
+        for _ in 0..steps {
+            sim.step().unwrap();
+        }
+        (sim.particles().clone(), sim.energy_balance().unwrap())
+    })
+}
+
+#[test]
+fn one_and_two_threads_give_bitwise_identical_thermal_states() {
+    let (a, ba) = run_busy(1, 150);
+    let (b, bb) = run_busy(2, 150);
+    assert!(a.count(Kind::Fluid) > 0, "the run melts something");
+    assert!(observe::max_speed(&a) > 0.0, "and the melt moves");
+    assert_eq!(a.id, b.id);
+    assert_eq!(a.kind, b.kind);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        bits(a.temperature.as_ref().unwrap()),
+        bits(b.temperature.as_ref().unwrap())
+    );
+    assert_eq!(
+        bits(a.enthalpy.as_ref().unwrap()),
+        bits(b.enthalpy.as_ref().unwrap())
+    );
+    assert_eq!(bits(&a.rho), bits(&b.rho));
+    for i in 0..a.len() {
+        assert_eq!(a.pos[i].x.to_bits(), b.pos[i].x.to_bits(), "x of {i}");
+        assert_eq!(a.vel[i].y.to_bits(), b.vel[i].y.to_bits(), "v of {i}");
+    }
+    assert_eq!(ba, bb);
+    assert!(ba.error() < 1e-10, "{ba:?}");
+}
+
+#[test]
+fn a_uniform_temperature_gives_the_constant_viscosity() {
+    // mu(T) at one temperature everywhere is the constant mu: the harmonic mean of equal
+    // viscosities is the viscosity (to round-off of 2 mu mu / (mu + mu)).
+    let run = |visc: Viscosity| {
+        let (p, mut ph) = slab(20, 10);
+        ph.viscosity = Some(visc);
+        ph.laser = None;
+        ph.losses = None;
+        ph.phase = None;
+        let mut sim = Simulation::new(p, ph).unwrap();
+        {
+            let p = sim.particles_mut();
+            for i in 0..p.len() {
+                if p.kind[i] == Kind::Fluid {
+                    p.vel[i] = Vec2::new(1e3 * p.pos[i].y * p.pos[i].y / DX, 0.0);
+                }
+            }
+        }
+        sim.compute_rates().to_vec()
+    };
+    let mu = 0.02;
+    let a = run(Viscosity::Constant { mu: 2.0 * mu });
+    // mu(300 K) = 2 mu on the ramp.
+    let b = run(Viscosity::Temperature {
+        mu: Property::piecewise(vec![(200.0, mu), (400.0, 3.0 * mu)]).unwrap(),
+    });
+    let scale = a.iter().map(|r| r.acc.norm()).fold(0.0, f64::max);
+    assert!(scale > 0.0);
+    for (ra, rb) in a.iter().zip(&b) {
+        assert!((ra.acc - rb.acc).norm() <= 1e-13 * scale);
+    }
+}
