@@ -234,9 +234,15 @@ pub trait Case: Sync + Send {
     fn specs(&self) -> Vec<ParamSpec>;
     /// The default parameters of a profile, as a JSON object.
     fn defaults(&self, profile: Profile) -> Result<Value, ParamError>;
-    /// Resolves parameters: the profile's defaults, then the given override layers.
+    /// The parameter struct's own defaults (the paper's values), before any profile.
+    fn base_defaults(&self) -> Value;
+    /// Resolves parameters: the profile's defaults, then the given override layers; refuses a
+    /// scene above the particle limit ([`crate::size`]).
     fn resolve(&self, profile: Profile, layers: &[Map<String, Value>])
     -> Result<Value, ParamError>;
+    /// The estimated particles (fluid and walls) of the largest scene a run with these
+    /// resolved parameters builds (see [`crate::size`]).
+    fn particles(&self, params: &Value) -> anyhow::Result<f64>;
     /// Runs with resolved parameters (as returned by [`Case::resolve`]).
     fn run(&self, params: &Value, ctx: &mut RunContext) -> Result<CaseOutput, CaseError>;
     /// How the report compares its schemes and how the convergence study varies its
@@ -256,6 +262,9 @@ pub struct CaseDef<P: ParamSet> {
     pub profile: fn(Profile) -> Value,
     /// The run.
     pub run: fn(&P, &mut RunContext) -> Result<CaseOutput, CaseError>,
+    /// The estimated particles (fluid and walls) of the largest scene a run builds, from the
+    /// parameters alone ([`crate::size`] has the counts of the layouts).
+    pub particles: fn(&P) -> f64,
 }
 
 impl<P: ParamSet> CaseDef<P> {
@@ -295,7 +304,34 @@ impl<P: ParamSet> Case for CaseDef<P> {
         let mut all = vec![base];
         all.extend(layers.iter().cloned());
         let p: P = params::resolve(self.id, &all)?;
+        let particles = (self.particles)(&p);
+        let limit = crate::size::max_particles()?;
+        // `!(<=)`: a NaN estimate is refused too.
+        if !(particles <= limit) {
+            let mut set = Map::new();
+            for layer in layers {
+                set.extend(layer.clone());
+            }
+            return Err(ParamError::SceneTooLarge(Box::new(params::SceneTooLarge {
+                case: self.id.into(),
+                particles,
+                set: set
+                    .iter()
+                    .map(|(k, v)| (k.clone(), v.to_string()))
+                    .collect(),
+                limit,
+            })));
+        }
         Ok(serde_json::to_value(p).expect("parameters serialise"))
+    }
+    fn base_defaults(&self) -> Value {
+        serde_json::to_value(P::default()).expect("parameters serialise")
+    }
+    fn particles(&self, params: &Value) -> anyhow::Result<f64> {
+        let p: P = serde_json::from_value(params.clone()).map_err(|e| {
+            anyhow::anyhow!("resolved parameters of {} do not deserialise: {e}", self.id)
+        })?;
+        Ok((self.particles)(&p))
     }
     fn run(&self, params: &Value, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
         let p: P = serde_json::from_value(params.clone()).map_err(|e| {

@@ -19,4 +19,5 @@ pub mod reference;
 pub mod report;
 pub mod run;
 pub mod scenes;
+pub mod size;
 pub mod vtk;

@@ -5,7 +5,9 @@
 //! the struct, its defaults, and the [`ParamSpec`] list that validation and `harness describe`
 //! read. Resolution order: defaults, then the profile's overrides, then `--params FILE.json`,
 //! then each `--set KEY=VALUE`. An unknown key, a value of the wrong type or a value outside
-//! its range is a [`ParamError`] naming the key and what is allowed.
+//! its range, an empty list or a list with a repeated item (every list parameter selects what
+//! runs: schemes, resolutions, noise levels), and a scene above the particle limit
+//! ([`crate::size`]) are a [`ParamError`] naming the key and what is allowed.
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -164,9 +166,52 @@ pub enum ParamError {
         /// What is allowed, with the unit.
         allowed: String,
     },
+    /// The parameters ask for a scene larger than the particle limit (see [`crate::size`]).
+    #[error("{0}")]
+    SceneTooLarge(Box<SceneTooLarge>),
     /// A `--set` argument without `=`, or a params file that is not a JSON object.
     #[error("{0}")]
     Malformed(String),
+}
+
+/// A scene above the particle limit: what the message says.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneTooLarge {
+    /// Case id.
+    pub case: String,
+    /// The estimated particle count (fluid and walls) of the largest scene.
+    pub particles: f64,
+    /// The parameters set for the run (key, value as JSON), the likely cause.
+    pub set: Vec<(String, String)>,
+    /// The limit.
+    pub limit: f64,
+}
+
+impl fmt::Display for SceneTooLarge {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let set = if self.set.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; set for this run: {}",
+                self.set
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        write!(
+            f,
+            "case {}: the largest scene of this run would hold about {:.3e} particles ({}{set}), more than the limit of {:.0} ({}); use a coarser resolution or a smaller domain, or raise the limit with {}",
+            self.case,
+            self.particles,
+            crate::size::memory_text(self.particles),
+            self.limit,
+            crate::size::LIMIT_WHY,
+            crate::size::MAX_PARTICLES_VAR
+        )
+    }
 }
 
 /// Declares a parameter struct with its defaults, units and allowed ranges.
@@ -217,11 +262,18 @@ macro_rules! case_params {
     };
 }
 
-fn allowed_text(spec: &ParamSpec) -> String {
-    if spec.unit == "-" {
+/// What a key allows, with its unit; a list parameter (`list`) is a non-empty list of distinct
+/// items, each allowed.
+fn allowed_text(spec: &ParamSpec, list: bool) -> String {
+    let each = if spec.unit == "-" {
         spec.allowed.to_string()
     } else {
         format!("{} {}", spec.allowed, spec.unit)
+    };
+    if list {
+        format!("a non-empty list of distinct items, each {each}")
+    } else {
+        each
     }
 }
 
@@ -285,7 +337,9 @@ pub fn resolve<P: ParamSet>(case: &str, layers: &[Map<String, Value>]) -> Result
                         key: k.clone(),
                         value: v.to_string(),
                         reason: e.to_string(),
-                        allowed: spec_of(k).map(allowed_text).unwrap_or_default(),
+                        allowed: spec_of(k)
+                            .map(|s| allowed_text(s, defaults[k].is_array()))
+                            .unwrap_or_default(),
                     });
                 }
             }
@@ -300,14 +354,26 @@ pub fn resolve<P: ParamSet>(case: &str, layers: &[Map<String, Value>]) -> Result
     };
     for spec in &specs {
         let v = &resolved[spec.key];
+        let bad = |reason: String| ParamError::BadValue {
+            case: case.into(),
+            key: spec.key.into(),
+            value: v.to_string(),
+            reason,
+            allowed: allowed_text(spec, v.is_array()),
+        };
         if !spec.allowed.admits(v) {
-            return Err(ParamError::BadValue {
-                case: case.into(),
-                key: spec.key.into(),
-                value: v.to_string(),
-                reason: "out of range".into(),
-                allowed: allowed_text(spec),
-            });
+            return Err(bad("out of range".into()));
+        }
+        if let Value::Array(items) = v {
+            // Every list parameter of a case selects what runs (schemes, resolutions, noise
+            // levels): an empty one runs nothing, a repeated item runs a variant twice under
+            // one name.
+            if items.is_empty() {
+                return Err(bad("an empty list: at least one item is needed".into()));
+            }
+            if let Some(k) = (1..items.len()).find(|&k| items[..k].contains(&items[k])) {
+                return Err(bad(format!("{} is listed twice", items[k])));
+            }
         }
     }
     Ok(params)
@@ -350,6 +416,8 @@ mod tests {
             flag: bool = false, "-", Allowed::Any;
             /// Scheme.
             scheme: String = "a".into(), "-", Allowed::OneOf(&["a", "b"]);
+            /// Levels.
+            levels: Vec<f64> = vec![0.1, 0.2], "1", Allowed::closed(0.0, 1.0);
         }
     }
 
@@ -394,6 +462,26 @@ mod tests {
         );
         let e = resolve::<TestParams>("t", &[obj(json!({"scheme": "c"}))]).unwrap_err();
         assert!(e.to_string().contains("one of a, b"), "{e}");
+    }
+
+    #[test]
+    fn a_list_needs_distinct_items() {
+        let e = resolve::<TestParams>("t", &[obj(json!({"levels": []}))]).unwrap_err();
+        assert!(
+            e.to_string().contains("`levels`")
+                && e.to_string().contains("an empty list")
+                && e.to_string()
+                    .contains("a non-empty list of distinct items, each [0, 1] 1"),
+            "{e}"
+        );
+        let e = resolve::<TestParams>("t", &[obj(json!({"levels": [0.1, 0.1]}))]).unwrap_err();
+        assert!(e.to_string().contains("0.1 is listed twice"), "{e}");
+        let e = resolve::<TestParams>("t", &[obj(json!({"levels": [2.0]}))]).unwrap_err();
+        assert!(e.to_string().contains("out of range"), "{e}");
+        let e = resolve::<TestParams>("t", &[obj(json!({"levels": "x"}))]).unwrap_err();
+        assert!(e.to_string().contains("a non-empty list"), "{e}");
+        let p: TestParams = resolve("t", &[obj(json!({"levels": [0.5]}))]).unwrap();
+        assert_eq!(p.levels, vec![0.5]);
     }
 
     #[test]

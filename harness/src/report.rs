@@ -310,12 +310,18 @@ impl<C: Case> Case for Reported<C> {
     fn defaults(&self, profile: Profile) -> Result<Value, ParamError> {
         self.case.defaults(profile)
     }
+    fn base_defaults(&self) -> Value {
+        self.case.base_defaults()
+    }
     fn resolve(
         &self,
         profile: Profile,
         layers: &[Map<String, Value>],
     ) -> Result<Value, ParamError> {
         self.case.resolve(profile, layers)
+    }
+    fn particles(&self, params: &Value) -> anyhow::Result<f64> {
+        self.case.particles(params)
     }
     fn run(&self, params: &Value, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
         self.case.run(params, ctx)

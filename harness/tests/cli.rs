@@ -67,6 +67,83 @@ fn bad_input_exits_with_2_and_writes_nothing() {
 }
 
 #[test]
+fn an_empty_or_repeating_list_is_bad_input_for_every_list_parameter() {
+    // Every list parameter of every case selects what runs: an empty one runs nothing.
+    let mut lists = 0;
+    for case in harness::cases::registry() {
+        let defaults = case.base_defaults();
+        for spec in case.specs() {
+            let Some(items) = defaults[spec.key].as_array() else {
+                continue;
+            };
+            lists += 1;
+            let empty = format!("{}=[]", spec.key);
+            assert_rejected(
+                &["run", case.id(), "--profile", "quick", "--set", &empty],
+                &[
+                    &format!("`{}`", spec.key),
+                    case.id(),
+                    "an empty list",
+                    "a non-empty list of distinct items",
+                ],
+            );
+            let twice = format!("{}=[{},{}]", spec.key, items[0], items[0]);
+            assert_rejected(
+                &["run", case.id(), "--profile", "quick", "--set", &twice],
+                &[&format!("`{}`", spec.key), "is listed twice"],
+            );
+        }
+    }
+    // schemes of six cases, r_over_dx and noise of circle-curvature.
+    assert!(lists >= 8, "{lists} list parameters");
+}
+
+/// Parameters that ask each case for a scene above the particle limit (2 10^6).
+const HUGE: &[(&str, &[&str])] = &[
+    ("hydrostatic", &["depth=1000"]),
+    ("dam-break", &["dx=1e-6"]),
+    (
+        "circle-curvature",
+        &["r_over_dx=[10, 1000]", "slab_width=1000"],
+    ),
+    ("square-droplet", &["dx=1e-8"]),
+    ("droplet-collision", &["dx=1e-8"]),
+    ("gradient-linear", &["x_max=1"]),
+    ("gradient-gaussian", &["depth=1"]),
+    ("gradient-surface-gaussian", &["dx=1e-9"]),
+    ("marangoni-layer", &["length=10"]),
+    ("conduction-gaussian", &["half_side=1"]),
+];
+
+#[test]
+fn a_huge_scene_of_every_case_is_refused_before_anything_runs() {
+    for case in harness::cases::registry() {
+        let (_, sets) = HUGE
+            .iter()
+            .find(|(id, _)| *id == case.id())
+            .unwrap_or_else(|| panic!("HUGE has no entry for case {}", case.id()));
+        let mut args = vec!["run", case.id()];
+        for s in *sets {
+            args.extend(["--set", s]);
+        }
+        assert_rejected(
+            &args,
+            &[
+                &format!("case {}", case.id()),
+                "particles",
+                "more than the limit of 2000000",
+                "MELTSPH_MAX_PARTICLES",
+            ],
+        );
+    }
+    // circle-curvature's largest resolution alone is 3 10^6 particles: refused too.
+    assert_rejected(
+        &["run", "circle-curvature", "--set", "r_over_dx=[1000]"],
+        &["about 3.148e6 particles"],
+    );
+}
+
+#[test]
 fn list_prints_every_case_with_a_description() {
     let dir = tempfile::tempdir().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_harness"))

@@ -29,6 +29,7 @@ fn stub(id: &'static str) -> CaseDef<StubParams> {
         description: "a stand-in with the contract's variants and metrics",
         profile: |_| json!({}),
         run: never,
+        particles: |_| 0.0,
     }
 }
 

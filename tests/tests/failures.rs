@@ -40,6 +40,7 @@ fn poison_case() -> CaseDef<PoisonParams> {
         description: "poisoned stand-in (reuses the hydrostatic reference directory)",
         profile: |_| json!({}),
         run: poison_run,
+        particles: |p| harness::size::lattice(0.1, 0.1, p.dx),
     }
 }
 

@@ -79,6 +79,24 @@ fn every_case_passes_its_quick_gates() {
                 r.id
             );
         }
+        // The scene estimate that guards against huge scenes is that of the scenes run: at
+        // least the largest, and within 25 % of it (the disc estimates add a spacing to the
+        // radius).
+        let case = reg.iter().find(|c| c.id() == r.id).unwrap();
+        let estimate = case
+            .particles(&case.defaults(Profile::Quick).unwrap())
+            .unwrap();
+        let largest = r
+            .rows
+            .iter()
+            .filter(|x| x.metric == "particles")
+            .map(|x| x.value)
+            .fold(0.0, f64::max);
+        assert!(
+            largest > 0.0 && estimate >= largest && estimate <= 1.25 * largest,
+            "case {}: the scene estimate {estimate} particles is not that of the largest scene run ({largest})",
+            r.id
+        );
         insta::assert_snapshot!(format!("{}_quick_metrics", r.id), snapshot_text(&r.rows));
     }
     assert!(out.path().join("summary.csv").exists());

@@ -98,7 +98,18 @@ pub fn case() -> CaseDef<CircleCurvatureParams> {
         description: "every curvature scheme on lattice, jittered, exact and noisy particle circles against 1/R; delta integral across a flat surface",
         profile,
         run,
+        particles: scene_particles,
     }
+}
+
+/// The largest scene: the disc of the largest R/dx (dx = 1 in units of dx), or the slab.
+fn scene_particles(p: &CircleCurvatureParams) -> f64 {
+    let disc = p
+        .r_over_dx
+        .iter()
+        .map(|&n| crate::size::disc(n, 1.0))
+        .fold(0.0, f64::max);
+    disc.max(p.slab_width.round() * p.slab_depth.round())
 }
 
 /// The analytic references (`analytic.json`).

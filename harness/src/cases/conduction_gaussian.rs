@@ -78,7 +78,14 @@ pub fn case() -> CaseDef<ConductionGaussianParams> {
         description: "heat conduction (Eq. 40) of a Gaussian hot spot in a block at rest: T against the analytic spreading Gaussian",
         profile,
         run,
+        particles: scene_particles,
     }
+}
+
+/// The particles of the block: 2 round(half_side / dx) + 1 per side.
+fn scene_particles(p: &ConductionGaussianParams) -> f64 {
+    let dx = p.s0 / p.s0_over_dx;
+    (2.0 * (p.half_side / dx).round() + 1.0).powi(2)
 }
 
 /// The report's view of the case: the error is the relative L2 error of the rise at the end.

@@ -72,7 +72,14 @@ pub fn case() -> CaseDef<DamBreakParams> {
         description: "2D dam break (column a x 2a): surge front against Martin & Moyce (1952) and Koshizuka & Oka (1996)",
         profile,
         run,
+        particles: scene_particles,
     }
+}
+
+/// The particles of [`scene`]: the column a x 2a and the walls of the tank 4a x 3a.
+fn scene_particles(p: &DamBreakParams) -> f64 {
+    crate::size::lattice(p.a, 2.0 * p.a, p.dx)
+        + crate::size::tank_walls(4.0 * p.a, 3.0 * p.a, p.dx, 3, true)
 }
 
 /// The report's view of the case: the error is the front error against Martin & Moyce after

@@ -77,7 +77,13 @@ pub fn case() -> CaseDef<DropletCollisionParams> {
         description: "two droplets colliding and merging (Table 2): merged radius, equilibrium time, momentum",
         profile,
         run,
+        particles: scene_particles,
     }
+}
+
+/// The particles of the two lattice discs.
+fn scene_particles(p: &DropletCollisionParams) -> f64 {
+    2.0 * crate::size::disc(p.r0, p.dx)
 }
 
 struct Outcome {

@@ -65,8 +65,18 @@ pub fn case() -> CaseDef<HydrostaticParams> {
         description: "water column at rest in a tank: pressure against rho g (H - y) and particle drift",
         profile,
         run,
+        particles: scene_particles,
     }
 }
+
+/// The particles of the scene: the column and the three wall layers of its tank.
+fn scene_particles(p: &HydrostaticParams) -> f64 {
+    crate::size::lattice(p.width, p.depth, p.dx)
+        + crate::size::tank_walls(p.width, TANK_HEIGHT * p.depth, p.dx, 3, true)
+}
+
+/// The tank's height over the water depth.
+const TANK_HEIGHT: f64 = 1.2;
 
 /// The report's view of the case: the error is the interior pressure error.
 pub const REPORT: ReportSpec = ReportSpec::new("interior_pressure_error", "wall_time_s");
@@ -196,7 +206,7 @@ fn run_variant(
         Vec2::zeros(),
         Vec2::new(w, h_depth),
         Vec2::zeros(),
-        Vec2::new(w, 1.2 * h_depth),
+        Vec2::new(w, TANK_HEIGHT * h_depth),
         p.rho0,
         p.c0,
         p.gravity,

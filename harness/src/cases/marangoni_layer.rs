@@ -98,7 +98,14 @@ pub fn case() -> CaseDef<MarangoniLayerParams> {
         description: "thermocapillary return flow in a closed layer with an imposed linear temperature: u(y) against the lubrication solution",
         profile,
         run,
+        particles: scene_particles,
     }
+}
+
+/// The particles of the layer and of the three wall layers of its container.
+fn scene_particles(p: &MarangoniLayerParams) -> f64 {
+    crate::size::lattice(p.length, p.depth, p.dx)
+        + crate::size::tank_walls(p.length, p.wall_height * p.depth, p.dx, 3, true)
 }
 
 /// The analytic solution of the layer.

@@ -90,6 +90,16 @@ pub fn case() -> CaseDef<SquareDropletParams> {
         description: "square droplet relaxing under surface tension (Table 1): Laplace pressure, every curvature scheme",
         profile,
         run,
+        particles: scene_particles,
+    }
+}
+
+/// The particles of [`droplet_points`].
+fn scene_particles(p: &SquareDropletParams) -> f64 {
+    match p.shape {
+        Shape::Square => ((p.length / p.dx).round() + 1.0).powi(2),
+        Shape::Circle => crate::size::disc(p.radius, p.dx),
+        Shape::Ellipse => std::f64::consts::PI * (p.semi_a / p.dx + 1.0) * (p.semi_b / p.dx + 1.0),
     }
 }
 

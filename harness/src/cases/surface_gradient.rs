@@ -117,6 +117,7 @@ pub fn linear_case() -> CaseDef<LinearParams> {
         description: "surface temperature gradient, linear T (Eq. 61, Fig. 7): the six estimators on a fixed block",
         profile,
         run: run_linear,
+        particles: |p| block_particles(p.dx, p.x_min, p.x_max, p.depth),
     }
 }
 
@@ -127,6 +128,7 @@ pub fn gaussian_case() -> CaseDef<GaussianParams> {
         description: "surface temperature gradient, Gaussian T (Eq. 62, Fig. 8): the six estimators on a fixed block",
         profile,
         run: run_gaussian,
+        particles: |p| block_particles(p.dx, p.x_min, p.x_max, p.depth),
     }
 }
 
@@ -137,7 +139,14 @@ pub fn surface_gaussian_case() -> CaseDef<GaussianParams> {
         description: "surface temperature gradient, Gaussian T on the surface particles only (Eq. 63, Fig. 9)",
         profile,
         run: run_surface_gaussian,
+        particles: |p| block_particles(p.dx, p.x_min, p.x_max, p.depth),
     }
+}
+
+/// The particles of [`block`]: the columns k dx from x_min to x_max, round(depth / dx) rows.
+fn block_particles(dx: f64, x_min: f64, x_max: f64, depth: f64) -> f64 {
+    let columns = ((x_max / dx).round() - (x_min / dx).round() + 1.0).max(0.0);
+    columns * (depth / dx).round().max(1.0)
 }
 
 /// The temperature of one test.
