@@ -176,8 +176,9 @@ impl CaseOutput {
             | meltsph::SimulationError::DensityError { time, .. } => *time,
             meltsph::SimulationError::InvalidScene(_) => 0.0,
         };
-        self.metrics
-            .push(MetricRow::info(variant, "completed", 0.0, "1").with_reference(1.0));
+        self.metrics.push(
+            MetricRow::info(variant, crate::metrics::COMPLETED, 0.0, "1").with_reference(1.0),
+        );
         self.metrics
             .push(MetricRow::info(variant, "stopped_at_time_s", time, "s"));
         self.notes
@@ -315,10 +316,7 @@ impl<P: ParamSet> Case for CaseDef<P> {
             return Err(ParamError::SceneTooLarge(Box::new(params::SceneTooLarge {
                 case: self.id.into(),
                 particles,
-                set: set
-                    .iter()
-                    .map(|(k, v)| (k.clone(), v.to_string()))
-                    .collect(),
+                set,
                 limit,
             })));
         }

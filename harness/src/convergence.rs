@@ -110,6 +110,8 @@ pub fn points(
     };
     rows.iter()
         .filter(|r| r.metric == spec.error.metric && glob_match(spec.variants, &r.variant))
+        // A gate that judged no row is written as a row of its own with the value NaN: no point.
+        .filter(|r| !r.value.is_nan())
         .filter_map(|r| {
             let (line, label, x_name, x_unit, x) = match resolution {
                 Resolution::Param { key, unit, value } => (

@@ -181,8 +181,8 @@ pub struct SceneTooLarge {
     pub case: String,
     /// The estimated particle count (fluid and walls) of the largest scene.
     pub particles: f64,
-    /// The parameters set for the run (key, value as JSON), the likely cause.
-    pub set: Vec<(String, String)>,
+    /// The parameters set for the run, the likely cause.
+    pub set: Map<String, Value>,
     /// The limit.
     pub limit: f64,
 }
@@ -192,14 +192,7 @@ impl fmt::Display for SceneTooLarge {
         let set = if self.set.is_empty() {
             String::new()
         } else {
-            format!(
-                "; set for this run: {}",
-                self.set
-                    .iter()
-                    .map(|(k, v)| format!("{k} = {v}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
+            format!("; set for this run: {}", assignments(&self.set))
         };
         write!(
             f,
@@ -212,6 +205,14 @@ impl fmt::Display for SceneTooLarge {
             crate::size::MAX_PARTICLES_VAR
         )
     }
+}
+
+/// `dx = 0.01, schemes = ["kgc"]`: parameters as the messages list them.
+pub fn assignments(set: &Map<String, Value>) -> String {
+    set.iter()
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Declares a parameter struct with its defaults, units and allowed ranges.

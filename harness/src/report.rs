@@ -21,10 +21,11 @@ use std::path::{Component, Path, PathBuf};
 
 use crate::case::{Case, CaseError, CaseOutput, Profile, RunContext};
 use crate::convergence;
-use crate::metrics::{self, MetricRow, Verdict, glob_match};
+use crate::metrics::{self, MetricRow, Parameters, Verdict, glob_match};
 use crate::output::write_atomic;
 use crate::params::{ParamError, ParamSpec};
 use crate::reference::Reference;
+use crate::run::{FailureMarker, GitState};
 use crate::vtk::SeriesRecord;
 
 /// A method family: schemes that compute the same quantity and are compared side by side.
@@ -91,28 +92,33 @@ impl SchemeOf {
     }
 }
 
-/// How the values of several variants of one scheme combine into one number.
+/// How the values of several variants of one scheme combine into one number. An error may be
+/// signed (`kappa R - 1`), so the values combine by magnitude: the worst of -0.060 and 0.019 is
+/// -0.060.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Aggregate {
-    /// The largest (the worst error).
+    /// The value of the largest magnitude (the worst error), with its sign.
     Max,
-    /// The arithmetic mean.
+    /// The mean of the magnitudes.
     Mean,
-    /// The median.
+    /// The median of the magnitudes.
     Median,
 }
 
 impl Aggregate {
-    /// Combines `values` (None when empty).
+    /// Combines `values` (None when empty; a NaN value makes the result NaN).
     pub fn apply(self, values: &[f64]) -> Option<f64> {
         if values.is_empty() {
             return None;
         }
+        if values.iter().any(|v| v.is_nan()) {
+            return Some(f64::NAN);
+        }
         Some(match self {
-            Self::Max => values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            Self::Mean => values.iter().sum::<f64>() / values.len() as f64,
+            Self::Max => values[self.pick(values).expect("not empty")],
+            Self::Mean => values.iter().map(|v| v.abs()).sum::<f64>() / values.len() as f64,
             Self::Median => {
-                let mut v = values.to_vec();
+                let mut v: Vec<f64> = values.iter().map(|v| v.abs()).collect();
                 v.sort_by(f64::total_cmp);
                 let n = v.len();
                 if n % 2 == 1 {
@@ -124,11 +130,34 @@ impl Aggregate {
         })
     }
 
+    /// The index of the value the aggregate shows, when it is one of the values (`Max`: the
+    /// first of the largest magnitude); None for a mean or a median.
+    pub fn pick(self, values: &[f64]) -> Option<usize> {
+        match self {
+            Self::Max => (0..values.len()).reduce(|best, k| {
+                if values[k].abs().total_cmp(&values[best].abs()).is_gt() {
+                    k
+                } else {
+                    best
+                }
+            }),
+            Self::Mean | Self::Median => None,
+        }
+    }
+
     fn name(self) -> &'static str {
         match self {
             Self::Max => "max",
             Self::Mean => "mean",
             Self::Median => "median",
+        }
+    }
+
+    fn name_of_magnitudes(self) -> &'static str {
+        match self {
+            Self::Max => "largest magnitude",
+            Self::Mean => "mean magnitude",
+            Self::Median => "median magnitude",
         }
     }
 }
@@ -351,6 +380,27 @@ pub struct RunMeta {
     /// ParaView series written with `--vtk`.
     #[serde(default)]
     pub vtk: Option<Vec<SeriesRecord>>,
+    /// The code that ran (absent in reports written before it was recorded).
+    #[serde(default)]
+    pub git: Option<GitState>,
+    /// Under which parameters the run was made (absent in older reports).
+    #[serde(default)]
+    pub parameters: Option<Parameters>,
+    /// The parameters set for the run that differ from the profile's.
+    #[serde(default)]
+    pub overrides: Map<String, Value>,
+    /// Every parameter not at the case's own default: `{"value": .., "default": ..}`.
+    #[serde(default)]
+    pub non_default: BTreeMap<String, NonDefault>,
+}
+
+/// A parameter of a run that is not at the case's own default.
+#[derive(Clone, Debug, Deserialize)]
+pub struct NonDefault {
+    /// The value of the run.
+    pub value: Value,
+    /// The case's default.
+    pub default: Value,
 }
 
 /// The first heading, the first paragraph and the citations of a reference README.
@@ -426,19 +476,30 @@ pub struct CaseFiles {
     pub id: &'static str,
     /// Its metric rows.
     pub rows: Vec<MetricRow>,
-    /// Its `params.json`.
-    pub meta: RunMeta,
+    /// Its `params.json` (None when only a failure marker is there: the case's first run
+    /// stopped).
+    pub meta: Option<RunMeta>,
     /// Its plots: those `params.json` lists, else every PNG of the directory by name.
     pub plots: Vec<String>,
+    /// The marker of a failed last run.
+    pub failure: Option<FailureMarker>,
 }
 
 impl CaseFiles {
-    /// Reads `out/ID/` (None when the case has no `metrics.csv` there).
+    /// Reads `out/ID/` (None when the case has neither a `metrics.csv` nor a failure marker
+    /// there).
     pub fn read(out: &Path, id: &'static str) -> anyhow::Result<Option<Self>> {
         let dir = out.join(id);
+        let failure = FailureMarker::read(&dir)?;
         let metrics_path = dir.join("metrics.csv");
         if !metrics_path.exists() {
-            return Ok(None);
+            return Ok(failure.map(|f| Self {
+                id,
+                rows: Vec::new(),
+                meta: None,
+                plots: Vec::new(),
+                failure: Some(f),
+            }));
         }
         let rows = metrics::read_csv(&metrics_path)?;
         let meta_path = dir.join("params.json");
@@ -462,8 +523,9 @@ impl CaseFiles {
         Ok(Some(Self {
             id,
             rows,
-            meta,
+            meta: Some(meta),
             plots,
+            failure,
         }))
     }
 }
@@ -480,14 +542,35 @@ pub const COST_METRICS: [&str; 5] = [
 /// One cell of the method-comparison table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cell {
-    /// The aggregated error.
-    pub error: f64,
+    /// The aggregated error (None when every variant of the scheme stopped).
+    pub error: Option<f64>,
     /// The aggregated cost (s), if the case has the cost row.
     pub cost: Option<f64>,
-    /// How many variants went in.
+    /// How many variants' errors went in.
     pub variants: usize,
-    /// The worst verdict of the gates on the error rows (fail over xfail over pass).
+    /// How many variants of the scheme stopped before their end time (`completed` = 0).
+    pub stopped: usize,
+    /// The verdict of the row whose value the cell shows, when that row is a gate (a mean or a
+    /// median is no row's value and shows none).
     pub verdict: Option<Verdict>,
+}
+
+impl Cell {
+    /// The error as the table shows it: the value and its verdict, `stopped` when every
+    /// variant stopped, with the number of stopped variants when only some did.
+    pub fn error_text(&self) -> String {
+        let Some(e) = self.error else {
+            return "stopped".into();
+        };
+        let mut t = num(e);
+        if let Some(v) = self.verdict {
+            let _ = write!(t, " {v}");
+        }
+        if self.stopped > 0 {
+            let _ = write!(t, " ({} stopped)", self.stopped);
+        }
+        t
+    }
 }
 
 /// One case's columns of the method-comparison table.
@@ -507,6 +590,7 @@ pub struct Column {
 pub fn column(case: &str, spec: &ReportSpec, rows: &[MetricRow]) -> Column {
     let mut err: BTreeMap<String, Vec<&MetricRow>> = BTreeMap::new();
     let mut cost: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut stopped: BTreeMap<String, usize> = BTreeMap::new();
     let mut unit = String::new();
     for r in rows
         .iter()
@@ -518,24 +602,27 @@ pub fn column(case: &str, spec: &ReportSpec, rows: &[MetricRow]) -> Column {
             err.entry(scheme).or_default().push(r);
         } else if r.metric == spec.cost.metric {
             cost.entry(scheme).or_default().push(r.value);
+        } else if r.metric == metrics::COMPLETED && r.value != 1.0 {
+            *stopped.entry(scheme).or_default() += 1;
         }
     }
-    let cells = err
+    let mut schemes: Vec<String> = err.keys().chain(stopped.keys()).cloned().collect();
+    schemes.sort();
+    schemes.dedup();
+    let cells = schemes
         .into_iter()
-        .filter_map(|(scheme, rs)| {
+        .map(|scheme| {
+            let rs = err.get(&scheme).map(Vec::as_slice).unwrap_or_default();
             let values: Vec<f64> = rs.iter().map(|r| r.value).collect();
-            let verdict = rs.iter().filter_map(|r| r.pass).max_by_key(|v| match v {
-                Verdict::Pass => 0,
-                Verdict::Xfail => 1,
-                Verdict::Fail => 2,
-            });
+            let verdict = spec.error.aggregate.pick(&values).and_then(|k| rs[k].pass);
             let cell = Cell {
-                error: spec.error.aggregate.apply(&values)?,
+                error: spec.error.aggregate.apply(&values),
                 cost: cost.get(&scheme).and_then(|c| spec.cost.aggregate.apply(c)),
                 variants: values.len(),
+                stopped: stopped.get(&scheme).copied().unwrap_or(0),
                 verdict,
             };
-            Some((scheme, cell))
+            (scheme, cell)
         })
         .collect();
     Column {
@@ -574,7 +661,10 @@ pub fn comparison_table(family: Family, columns: &[Column]) -> Option<String> {
     for c in columns {
         let n = c.cells.values().map(|x| x.variants).max().unwrap_or(0);
         let agg = if n > 1 {
-            format!(", {} of {n} variants", c.spec.error.aggregate.name())
+            format!(
+                ", {} of {n} variants",
+                c.spec.error.aggregate.name_of_magnitudes()
+            )
         } else {
             String::new()
         };
@@ -602,14 +692,10 @@ pub fn comparison_table(family: Family, columns: &[Column]) -> Option<String> {
         for c in columns {
             match c.cells.get(&scheme) {
                 Some(cell) => {
-                    let v = match cell.verdict {
-                        Some(v) => format!(" {v}"),
-                        None => String::new(),
-                    };
                     let _ = write!(
                         s,
-                        " {}{v} | {} |",
-                        num(cell.error),
+                        " {} | {} |",
+                        cell.error_text(),
                         cell.cost.map(num).unwrap_or_else(|| "-".into())
                     );
                 }
@@ -665,21 +751,42 @@ fn md_escape(s: &str) -> String {
     s.replace('|', "\\|")
 }
 
-/// The gated rows shown in the summary: `summary.csv` when present (it also has the failing
-/// `completed` row of a case whose last run stopped), else the gated rows of the cases.
-fn summary_rows(out: &Path, cases: &[CaseFiles]) -> anyhow::Result<Vec<MetricRow>> {
-    let path = out.join("summary.csv");
-    if path.exists() {
-        return metrics::read_csv(&path);
-    }
-    Ok(cases
-        .iter()
-        .flat_map(|c| c.rows.iter().filter(|r| r.threshold.is_some()).cloned())
-        .collect())
-}
-
 fn opt(x: Option<f64>) -> String {
     x.map(num).unwrap_or_default()
+}
+
+/// The threshold column of a row: the threshold, or `lo to hi` for a band.
+fn bound_text(r: &MetricRow) -> String {
+    match (r.lower, r.threshold) {
+        (Some(lo), Some(t)) => format!("{} to {}", num(lo), num(t)),
+        (_, t) => opt(t),
+    }
+}
+
+/// The verdict column of a row: `**fail**`, with `(non-standard)` for a row obtained under
+/// overridden parameters.
+fn verdict_text(r: &MetricRow) -> String {
+    let Some(p) = r.pass else {
+        return String::new();
+    };
+    if r.parameters == Some(Parameters::Overridden) {
+        format!("**{p}** (non-standard)")
+    } else {
+        format!("**{p}**")
+    }
+}
+
+/// `a, b and c`.
+fn and_list(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [a] => a.clone(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// The text of `out/README.md`.
@@ -690,7 +797,7 @@ pub fn render(out: &Path, registry: &[&dyn Case], reference_root: &Path) -> anyh
             cases.push((*case, files));
         }
     }
-    let files: Vec<CaseFiles> = cases.iter().map(|(_, f)| f.clone()).collect();
+    let metas: Vec<&RunMeta> = cases.iter().filter_map(|(_, f)| f.meta.as_ref()).collect();
     let mut s = String::new();
     s.push_str("# meltsph verification report\n\n");
     s.push_str(
@@ -698,43 +805,90 @@ pub fn render(out: &Path, registry: &[&dyn Case], reference_root: &Path) -> anyh
          (which runs every case, then the convergence study), or by `harness report` from the \
          files as they are; `harness run CASE` refreshes it too. Do not edit by hand.\n\n",
     );
-    let mut profiles: Vec<&str> = files.iter().map(|f| f.meta.profile.as_str()).collect();
-    profiles.sort();
-    profiles.dedup();
-    let versions: Vec<&str> = {
-        let mut v: Vec<&str> = files
-            .iter()
-            .map(|f| f.meta.solver_version.as_str())
-            .collect();
+    let distinct = |v: Vec<String>| {
+        let mut v = v;
         v.sort();
         v.dedup();
         v
     };
-    if files.is_empty() {
+    let profiles = distinct(metas.iter().map(|m| m.profile.clone()).collect());
+    let versions = distinct(metas.iter().map(|m| m.solver_version.clone()).collect());
+    let commits = distinct(
+        metas
+            .iter()
+            .map(|m| {
+                m.git
+                    .as_ref()
+                    .map_or("not recorded".into(), GitState::short)
+            })
+            .collect(),
+    );
+    if cases.is_empty() {
         s.push_str("No case has been run into this directory yet.\n\n");
     } else {
         let _ = writeln!(
             s,
-            "Cases: {}. Profile: {}. Solver version: {}.\n",
-            files.len(),
+            "Cases: {}. Profile: {}. Solver version: {}. Commit: {}.\n",
+            cases.len(),
             profiles.join(", "),
-            versions.join(", ")
+            versions.join(", "),
+            commits.join(", ")
         );
     }
 
     // Summary of the gates.
-    let gates = summary_rows(out, &files)?;
+    let gates = crate::run::summary_rows(out, registry)?;
     let count = |v: Verdict| gates.iter().filter(|r| r.pass == Some(v)).count();
     s.push_str("## Summary\n\n");
-    let _ = writeln!(
+    let _ = write!(
         s,
-        "{} gates: {} pass, {} fail, {} expected failure{} (xfail: recorded, not counted; the reason is in the case's reference README).\n",
-        gates.len(),
+        "{}: {} pass, {} fail, {} (xfail: recorded, not counted; the reason is in the case's reference README)",
+        plural(gates.len(), "gate", "gates"),
         count(Verdict::Pass),
         count(Verdict::Fail),
-        count(Verdict::Xfail),
-        if count(Verdict::Xfail) == 1 { "" } else { "s" }
+        plural(
+            count(Verdict::Xfail),
+            "expected failure",
+            "expected failures"
+        ),
     );
+    if count(Verdict::Xpass) > 0 {
+        let _ = write!(
+            s,
+            ", {} (an expected failure that passes: remove its xfail)",
+            plural(count(Verdict::Xpass), "xpass", "xpasses")
+        );
+    }
+    s.push_str(".\n\n");
+    let overridden = gates
+        .iter()
+        .filter(|r| r.parameters == Some(Parameters::Overridden))
+        .count();
+    if overridden > 0 {
+        let _ = writeln!(
+            s,
+            "{} obtained under overridden parameters (non-standard runs): not the verdicts of their profile.\n",
+            plural(overridden, "gate was", "gates were")
+        );
+    }
+    let failed: Vec<String> = cases
+        .iter()
+        .filter_map(|(_, f)| {
+            let m = f.failure.as_ref()?;
+            Some(format!(
+                "[{id}](#{id}) ({})",
+                if m.stopped.is_some() {
+                    "stopped"
+                } else {
+                    "failing gates"
+                },
+                id = f.id
+            ))
+        })
+        .collect();
+    if !failed.is_empty() {
+        let _ = writeln!(s, "The last run failed: {}.\n", and_list(&failed));
+    }
     s.push_str("| case | variant | gate | value | reference | threshold | pass |\n");
     s.push_str("| --- | --- | --- | ---: | ---: | ---: | --- |\n");
     for r in &gates {
@@ -745,8 +899,8 @@ pub fn render(out: &Path, registry: &[&dyn Case], reference_root: &Path) -> anyh
             r.metric,
             num(r.value),
             opt(r.reference),
-            opt(r.threshold),
-            r.pass.map(|p| format!("**{p}**")).unwrap_or_default(),
+            bound_text(r),
+            verdict_text(r),
             c = r.case,
         );
     }
@@ -756,8 +910,10 @@ pub fn render(out: &Path, registry: &[&dyn Case], reference_root: &Path) -> anyh
     s.push_str("## Method comparison\n\n");
     s.push_str(
         "For each scheme, the case's error metric and its cost, side by side; where a scheme \
-         has several variants in a case (shapes, resolutions) the header says how they are \
-         combined. The verdict after an error is the worst gate on its rows.\n\n",
+         has several variants in a case (shapes, resolutions) the header says how their errors \
+         combine (by magnitude: a signed error's worst is the one farthest from zero). A verdict \
+         follows an error only when the value shown is a gated row's; `stopped`: every variant \
+         of the scheme stopped before its end time.\n\n",
     );
     for family in Family::ALL {
         let _ = writeln!(s, "### {}\n", family.title());
@@ -770,7 +926,8 @@ pub fn render(out: &Path, registry: &[&dyn Case], reference_root: &Path) -> anyh
             .iter()
             .filter_map(|(c, f)| {
                 let spec = c.report()?;
-                (spec.family == Some(family)).then(|| column(c.id(), spec, &f.rows))
+                (spec.family == Some(family) && f.meta.is_some())
+                    .then(|| column(c.id(), spec, &f.rows))
             })
             .collect();
         match comparison_table(family, &columns) {
@@ -808,6 +965,79 @@ pub fn render(out: &Path, registry: &[&dyn Case], reference_root: &Path) -> anyh
     Ok(s)
 }
 
+/// A parameter value with its unit: `0.0005 m`, `["kgc"]`.
+fn param_text(case: &dyn Case, key: &str, v: &Value) -> String {
+    let unit = case
+        .specs()
+        .iter()
+        .find(|p| p.key == key)
+        .map_or("-", |p| p.unit);
+    let v = match v {
+        Value::Number(n) => n.as_f64().map_or_else(|| n.to_string(), num),
+        other => other.to_string(),
+    };
+    if matches!(unit, "-" | "1" | "") {
+        v
+    } else {
+        format!("{v} {unit}")
+    }
+}
+
+/// `` `dx` = 0.0005 m, `end_time` = 0.01 s ``.
+fn params_text(case: &dyn Case, set: &Map<String, Value>) -> String {
+    set.iter()
+        .map(|(k, v)| format!("`{k}` = {}", param_text(case, k, v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The banners of a case: its last run failed, it ran under overridden parameters.
+fn render_banners(s: &mut String, case: &dyn Case, f: &CaseFiles) {
+    if let Some(m) = &f.failure {
+        let set = if m.overrides.is_empty() {
+            String::new()
+        } else {
+            format!(", parameters set: {}", params_text(case, &m.overrides))
+        };
+        match &m.stopped {
+            Some(why) => {
+                let _ = writeln!(
+                    s,
+                    "> **The last run failed** (profile `{}`, commit {}{set}): it stopped. {}\n>\n> {}\n",
+                    m.profile,
+                    m.git.short(),
+                    if f.meta.is_some() {
+                        "The files below are those of an earlier run."
+                    } else {
+                        "No earlier run left a report."
+                    },
+                    md_escape(why)
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "> **The last run failed** (profile `{}`, commit {}{set}): {} below: {}.\n",
+                    m.profile,
+                    m.git.short(),
+                    plural(m.failed_gates.len(), "gate fails", "gates fail"),
+                    md_escape(&m.failed_gates.join("; "))
+                );
+            }
+        }
+    }
+    if let Some(meta) = &f.meta
+        && meta.parameters == Some(Parameters::Overridden)
+    {
+        let _ = writeln!(
+            s,
+            "> **Non-standard run**: parameters set for this run: {}. Its verdicts are not those of the `{}` profile.\n",
+            params_text(case, &meta.overrides),
+            meta.profile
+        );
+    }
+}
+
 fn render_case(
     s: &mut String,
     case: &dyn Case,
@@ -817,6 +1047,7 @@ fn render_case(
 ) -> anyhow::Result<()> {
     let id = f.id;
     let _ = writeln!(s, "## {id}\n\n{}\n", case.description());
+    render_banners(s, case, f);
     let readme = reference_root.join(id).join("README.md");
     if let Ok(text) = std::fs::read_to_string(&readme) {
         let c = Citation::parse(&text);
@@ -831,20 +1062,48 @@ fn render_case(
             s.push('\n');
         }
     }
-    let m = &f.meta;
+    let Some(m) = &f.meta else {
+        return Ok(());
+    };
     let _ = writeln!(
         s,
-        "Profile `{}`, wall time {:.1} s on {} thread{}, solver {}. Files: [metrics.csv]({id}/metrics.csv), [params.json]({id}/params.json) (every parameter), [timeseries.csv]({id}/timeseries.csv){}.\n",
+        "Profile `{}`, wall time {:.1} s on {} thread{}, solver {}, commit {}. Files: [metrics.csv]({id}/metrics.csv), [params.json]({id}/params.json) (every parameter), [timeseries.csv]({id}/timeseries.csv){}.\n",
         m.profile,
         m.wall_time_s,
         m.threads,
         if m.threads == 1 { "" } else { "s" },
         m.solver_version,
+        m.git
+            .as_ref()
+            .map_or("not recorded".into(), GitState::short),
         m.tables
             .iter()
             .map(|t| format!(", [{t}]({id}/{t})"))
             .collect::<String>()
     );
+    if !m.non_default.is_empty() {
+        let items: Vec<String> = m
+            .non_default
+            .iter()
+            .map(|(k, d)| {
+                format!(
+                    "`{k}` = {} (default {}{})",
+                    param_text(case, k, &d.value),
+                    param_text(case, k, &d.default),
+                    if m.overrides.contains_key(k) {
+                        "; set for this run"
+                    } else {
+                        "; the profile's"
+                    }
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "Parameters not at the case's defaults: {}.\n",
+            items.join(", ")
+        );
+    }
     s.push_str("| variant | metric | value | unit | reference | threshold | pass |\n");
     s.push_str("| --- | --- | ---: | --- | ---: | ---: | --- |\n");
     for r in f
@@ -860,7 +1119,7 @@ fn render_case(
             num(r.value),
             r.unit,
             opt(r.reference),
-            opt(r.threshold),
+            bound_text(r),
             r.pass.map(|p| format!("**{p}**")).unwrap_or_default()
         );
     }
@@ -915,9 +1174,30 @@ fn render_case(
                 let xfail = g
                     .xfail
                     .as_ref()
-                    .map(|x| format!(" *Expected failure:* {x}"))
+                    .map(|x| format!(" *Expected failure:* {}", x.reason))
                     .unwrap_or_default();
-                let _ = writeln!(s, "- `{}`{variant}: {}{xfail}", g.metric, g.justification);
+                let _ = writeln!(
+                    s,
+                    "- `{}`{variant}: {} ({}){xfail}",
+                    g.metric,
+                    g.justification,
+                    g.describe()
+                );
+            }
+            let ruled = f.rows.iter().any(|r| {
+                r.metric == metrics::COMPLETED
+                    && r.threshold.is_some()
+                    && !gates.iter().any(|g| {
+                        g.metric == metrics::COMPLETED && glob_match(&g.variant, &r.variant)
+                    })
+            });
+            if ruled {
+                let _ = writeln!(
+                    s,
+                    "- `{}` (every variant a gate names): {}",
+                    metrics::COMPLETED,
+                    metrics::COMPLETED_RULE
+                );
             }
             s.push('\n');
         }
@@ -973,6 +1253,66 @@ mod tests {
         assert_eq!(Aggregate::Mean.apply(&[1.0, 3.0, 2.0]), Some(2.0));
         assert_eq!(Aggregate::Median.apply(&[4.0, 1.0, 3.0, 2.0]), Some(2.5));
         assert_eq!(Aggregate::Median.apply(&[]), None);
+        // Signed errors combine by magnitude: the worst of 0.019 and -0.060 is -0.060.
+        assert_eq!(Aggregate::Max.apply(&[0.019, -0.06, 0.01]), Some(-0.06));
+        assert_eq!(Aggregate::Max.pick(&[0.019, -0.06, 0.01]), Some(1));
+        assert_eq!(Aggregate::Mean.apply(&[0.02, -0.04]), Some(0.03));
+        assert_eq!(Aggregate::Median.apply(&[-3.0, 1.0, 2.0]), Some(2.0));
+        assert!(Aggregate::Max.apply(&[0.1, f64::NAN]).unwrap().is_nan());
+    }
+
+    #[test]
+    fn a_cell_shows_a_verdict_only_beside_a_gated_value_and_stopped_schemes() {
+        let gated = |variant: &str, value: f64, pass: Verdict| {
+            let mut r = row(variant, "curvature_error", value);
+            r.threshold = Some(0.01);
+            r.pass = Some(pass);
+            r
+        };
+        let mut stopped = row("ccsf/lattice/R_over_dx=10", metrics::COMPLETED, 0.0);
+        stopped.reference = Some(1.0);
+        let rows = vec![
+            // geometric-fit: gated on the exact ring only; its worst error is the jittered
+            // disc's, signed and ungated.
+            gated(
+                "geometric-fit/exact-ring/R_over_dx=10",
+                0.001,
+                Verdict::Pass,
+            ),
+            row(
+                "geometric-fit/lattice/R_over_dx=10",
+                "curvature_error",
+                0.019,
+            ),
+            row(
+                "geometric-fit/jittered/R_over_dx=10",
+                "curvature_error",
+                -0.06,
+            ),
+            // kgc: the worst is the gated row, which fails.
+            gated("kgc/exact-ring/R_over_dx=10", 0.05, Verdict::Fail),
+            row("kgc/lattice/R_over_dx=10", "curvature_error", 0.02),
+            // ccsf: every variant stopped; plain: one of two did.
+            stopped.clone(),
+            row("plain/lattice/R_over_dx=10", "curvature_error", 0.3),
+            MetricRow {
+                variant: "plain/jittered/R_over_dx=10".into(),
+                ..stopped
+            },
+        ];
+        let c = column("circle-curvature", &presets::CIRCLE_CURVATURE, &rows);
+        let fit = &c.cells["geometric-fit"];
+        assert_eq!((fit.error, fit.verdict), (Some(-0.06), None));
+        assert_eq!(fit.error_text(), "-0.06");
+        assert_eq!(c.cells["kgc"].error_text(), "0.05 fail");
+        assert_eq!(c.cells["ccsf"].error_text(), "stopped");
+        assert_eq!(c.cells["plain"].error_text(), "0.3 (1 stopped)");
+        let t = comparison_table(Family::Curvature, &[c]).unwrap();
+        assert!(t.contains("| ccsf | stopped | - |"), "{t}");
+        // A mean is no row's value: no verdict.
+        let spec = presets::CIRCLE_CURVATURE.error_aggregate(Aggregate::Mean);
+        let c = column("circle-curvature", &spec, &rows);
+        assert_eq!(c.cells["kgc"].verdict, None);
     }
 
     #[test]
@@ -999,14 +1339,14 @@ mod tests {
         assert_eq!(c.cells.len(), 3);
         let kgc = &c.cells["kgc"];
         assert_eq!(kgc.variants, 4);
-        assert!((kgc.error - 0.04).abs() < 1e-12, "{kgc:?}");
+        assert!((kgc.error.unwrap() - 0.04).abs() < 1e-12, "{kgc:?}");
         assert!((kgc.cost.unwrap() - 0.015).abs() < 1e-12);
         assert_eq!(kgc.verdict, Some(Verdict::Pass));
         assert_eq!(c.cells["plain"].verdict, Some(Verdict::Fail));
         let order = scheme_order(Family::Curvature, std::slice::from_ref(&c));
         assert_eq!(order, vec!["plain", "kgc", "geometric-fit"]);
         let t = comparison_table(Family::Curvature, &[c]).unwrap();
-        assert!(t.contains("max of 4 variants"), "{t}");
+        assert!(t.contains("largest magnitude of 4 variants"), "{t}");
         assert!(t.contains("| plain | 0.6 fail | 0.015 |"), "{t}");
         assert!(t.contains("| geometric-fit | 0.002 pass |"), "{t}");
     }

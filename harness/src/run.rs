@@ -1,15 +1,18 @@
 //! Running cases: resolve every parameter first (bad input fails before anything is written),
 //! run each case in a thread pool of the requested size, apply the gates, write the report
-//! files through a staging directory, then rewrite `summary.csv`.
+//! files through a staging directory (with the code's commit and the parameters set for the
+//! run in `params.json`, and a [`FailureMarker`] when the run failed), then rewrite
+//! `summary.csv` from the files.
 
 use anyhow::Context;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
 use crate::case::{Case, CaseOutput, Profile, RunContext};
-use crate::metrics::{self, MetricRow, Verdict};
+use crate::metrics::{self, MetricRow, Parameters, Verdict};
 use crate::output::{Staging, write_atomic};
 use crate::params::ParamError;
 use crate::progress::Progress;
@@ -74,6 +77,9 @@ pub struct CaseResult {
     pub error: Option<String>,
     /// Wall-clock time of the case.
     pub wall_time: Duration,
+    /// The parameters set for the run that differ from the profile's (empty: the profile's
+    /// own run, whose verdicts are the gates' verdicts at the profile).
+    pub overrides: Map<String, Value>,
 }
 
 impl CaseResult {
@@ -118,7 +124,8 @@ pub fn run_cases(
     registry: &[&dyn Case],
     opts: &Options,
 ) -> Result<Vec<CaseResult>, HarnessError> {
-    // Everything that can be wrong with the input is checked before anything runs.
+    // Everything that can be wrong with the input is checked before anything runs (the
+    // parameters, the scene sizes, the reference data and its gates).
     let mut resolved = Vec::new();
     for case in cases {
         let params = case.resolve(opts.profile, &opts.layers)?;
@@ -135,8 +142,134 @@ pub fn run_cases(
         print_result(&result);
         results.push(result);
     }
-    write_summary(&opts.out, registry, &results)?;
+    write_summary(&opts.out, registry)?;
     Ok(results)
+}
+
+/// The file a case's directory holds when its last run failed (see [`FailureMarker`]).
+pub const FAILURE_MARKER: &str = "last-run-failed.json";
+
+/// `OUT/CASE/last-run-failed.json`: the last run of the case failed. A run that stopped leaves
+/// the earlier report in place and adds the marker beside it; a run that completed with a
+/// failing gate writes its report with the marker in it; a run that passes replaces the
+/// directory, marker and all. `summary.csv` and the report read it, so a failure is not
+/// forgotten when another case runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FailureMarker {
+    /// Profile of the failed run.
+    pub profile: String,
+    /// Under which parameters it ran.
+    pub parameters: Parameters,
+    /// The parameters set for the run that differ from the profile's.
+    #[serde(default)]
+    pub overrides: Map<String, Value>,
+    /// The code it ran.
+    pub git: GitState,
+    /// Why the run stopped (the earlier report, if any, is the one beside the marker), or None
+    /// when it completed with failing gates (the report beside it is that run's).
+    pub stopped: Option<String>,
+    /// The failing gates (`variant metric = value`) of a completed run.
+    #[serde(default)]
+    pub failed_gates: Vec<String>,
+}
+
+impl FailureMarker {
+    /// Reads `dir/last-run-failed.json` (None when there is none).
+    pub fn read(dir: &Path) -> anyhow::Result<Option<Self>> {
+        let path = dir.join(FAILURE_MARKER);
+        if !path.exists() {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        Ok(Some(
+            serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?,
+        ))
+    }
+
+    fn write(&self, dir: &Path) -> anyhow::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        write_atomic(&dir.join(FAILURE_MARKER), |tmp| {
+            Ok(std::fs::write(
+                tmp,
+                serde_json::to_string_pretty(self)? + "\n",
+            )?)
+        })
+    }
+}
+
+/// The commit of the code that ran and whether its tree had changes (`unknown` and None
+/// without git, e.g. a build from a tarball).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GitState {
+    /// The commit hash, or `unknown`.
+    pub commit: String,
+    /// Whether the sources, the reference data or the manifests differ from the commit (None
+    /// when unknown). The output directory does not count.
+    pub dirty: Option<bool>,
+}
+
+impl GitState {
+    /// The state of the workspace this harness was built from, read when it runs.
+    pub fn of_workspace() -> Self {
+        Self::of(&Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+    }
+
+    /// The state of the git work tree at `root` (unknown when git or the tree is missing).
+    pub fn of(root: &Path) -> Self {
+        let git = |args: &[&str]| {
+            std::process::Command::new("git")
+                .arg("-C")
+                .arg(root)
+                .args(args)
+                .output()
+                .ok()
+                .filter(|o| o.status.success())
+                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        };
+        let Some(commit) = git(&["rev-parse", "HEAD"]).filter(|c| !c.is_empty()) else {
+            return Self {
+                commit: "unknown".into(),
+                dirty: None,
+            };
+        };
+        let dirty = git(&[
+            "status",
+            "--porcelain",
+            "--",
+            "solver",
+            "harness",
+            "reference-data",
+            "Cargo.toml",
+            "Cargo.lock",
+        ])
+        .map(|s| !s.is_empty());
+        Self { commit, dirty }
+    }
+
+    /// `abc1234`, `abc1234 (dirty)`, `unknown`.
+    pub fn short(&self) -> String {
+        if self.commit == "unknown" {
+            return self.commit.clone();
+        }
+        let c: String = self.commit.chars().take(7).collect();
+        match self.dirty {
+            Some(true) => format!("{c} (dirty)"),
+            Some(false) => c,
+            None => format!("{c} (dirty: unknown)"),
+        }
+    }
+}
+
+/// The keys of `params` whose values differ from those of `base`.
+pub fn differing(base: &Value, params: &Value) -> Map<String, Value> {
+    let (Value::Object(b), Value::Object(p)) = (base, params) else {
+        return Map::new();
+    };
+    p.iter()
+        .filter(|(k, v)| b.get(*k) != Some(*v))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect()
 }
 
 /// Runs one case with resolved parameters into `opts.out/CASE/` (through a staging
@@ -148,6 +281,13 @@ pub(crate) fn run_one(
     opts: &Options,
     label: &str,
 ) -> Result<CaseResult, HarnessError> {
+    let overrides = differing(&case.defaults(opts.profile)?, params);
+    let parameters = if overrides.is_empty() {
+        Parameters::Profile
+    } else {
+        Parameters::Overridden
+    };
+    let git = GitState::of_workspace();
     let staging = Staging::new(&opts.out, case.id()).context("creating the output directory")?;
     let mut ctx = RunContext {
         case: case.id(),
@@ -161,31 +301,58 @@ pub(crate) fn run_one(
     let outcome = case.run(params, &mut ctx);
     let wall_time = t0.elapsed();
     ctx.progress.finish();
-    let out = match outcome {
+    let mut out = match outcome {
         Ok(out) => out,
         Err(e) => {
+            let error = format!("case {}: {e}", case.id());
+            FailureMarker {
+                profile: opts.profile.name().into(),
+                parameters,
+                overrides: overrides.clone(),
+                git,
+                stopped: Some(error.clone()),
+                failed_gates: Vec::new(),
+            }
+            .write(&opts.out.join(case.id()))
+            .context("writing the failure marker")?;
             return Ok(CaseResult {
                 id: case.id(),
                 rows: Vec::new(),
                 plots: Vec::new(),
                 notes: Vec::new(),
-                error: Some(format!("case {}: {e}", case.id())),
+                error: Some(error),
                 wall_time,
+                overrides,
             });
         }
     };
-    let rows = finish_rows(case.id(), &out, &ctx, opts.profile);
+    let rows = finish_rows(case.id(), &mut out, &ctx, opts.profile, parameters);
     let vtk = ctx.vtk.as_ref().map(VtkWriter::records);
-    write_case_files(
-        staging.path(),
-        case,
-        params,
-        &rows,
-        &out,
-        opts,
+    let meta = RunRecord {
+        profile: opts.profile,
+        parameters,
+        overrides: &overrides,
+        git: &git,
         wall_time,
         vtk,
-    )?;
+    };
+    write_case_files(staging.path(), case, params, &rows, &out, opts, meta)?;
+    let failed: Vec<String> = rows
+        .iter()
+        .filter(|r| r.pass == Some(Verdict::Fail))
+        .map(|r| format!("{} {} = {}", r.variant, r.metric, metrics::fmt_num(r.value)))
+        .collect();
+    if !failed.is_empty() {
+        FailureMarker {
+            profile: opts.profile.name().into(),
+            parameters,
+            overrides: overrides.clone(),
+            git,
+            stopped: None,
+            failed_gates: failed,
+        }
+        .write(staging.path())?;
+    }
     staging.commit().context("moving the report into place")?;
     Ok(CaseResult {
         id: case.id(),
@@ -194,11 +361,19 @@ pub(crate) fn run_one(
         notes: out.notes.clone(),
         error: None,
         wall_time,
+        overrides,
     })
 }
 
-/// The case's rows, then the cost rows of each variant, with the case id and the gates.
-fn finish_rows(id: &str, out: &CaseOutput, ctx: &RunContext, profile: Profile) -> Vec<MetricRow> {
+/// The case's rows, then the cost rows of each variant, with the case id, the parameters
+/// they were obtained under, and the gates (whose remarks join the case's notes).
+fn finish_rows(
+    id: &str,
+    out: &mut CaseOutput,
+    ctx: &RunContext,
+    profile: Profile,
+    parameters: Parameters,
+) -> Vec<MetricRow> {
     let mut rows = out.metrics.clone();
     for run in &out.runs {
         let secs = run.wall_time.as_secs_f64();
@@ -216,8 +391,22 @@ fn finish_rows(id: &str, out: &CaseOutput, ctx: &RunContext, profile: Profile) -
     for r in &mut rows {
         r.case = id.to_string();
     }
-    ctx.reference.gates().apply(&mut rows, profile);
+    let notes = ctx.reference.gates().apply(id, &mut rows, profile);
+    out.notes.extend(notes);
+    for r in &mut rows {
+        r.parameters = Some(parameters);
+    }
     rows
+}
+
+/// What `params.json` records of the run beyond the parameters and the files.
+struct RunRecord<'a> {
+    profile: Profile,
+    parameters: Parameters,
+    overrides: &'a Map<String, Value>,
+    git: &'a GitState,
+    wall_time: Duration,
+    vtk: Option<Vec<crate::vtk::SeriesRecord>>,
 }
 
 fn write_case_files(
@@ -227,22 +416,33 @@ fn write_case_files(
     rows: &[MetricRow],
     out: &CaseOutput,
     opts: &Options,
-    wall_time: Duration,
-    vtk: Option<Vec<crate::vtk::SeriesRecord>>,
+    run: RunRecord<'_>,
 ) -> anyhow::Result<()> {
     metrics::write_csv(&dir.join("metrics.csv"), rows)?;
     out.timeseries.write_csv(&dir.join("timeseries.csv"))?;
+    let base = case.base_defaults();
+    let non_default: Map<String, Value> = differing(&base, params)
+        .into_iter()
+        .map(|(k, v)| {
+            let default = base.get(&k).cloned().unwrap_or(Value::Null);
+            (k, json!({"value": v, "default": default}))
+        })
+        .collect();
     let mut meta = json!({
         "case": case.id(),
-        "profile": opts.profile.name(),
+        "profile": run.profile.name(),
         "solver_version": meltsph::VERSION,
+        "git": run.git,
         "threads": opts.threads,
-        "wall_time_s": wall_time.as_secs_f64(),
+        "wall_time_s": run.wall_time.as_secs_f64(),
+        "parameters": run.parameters,
+        "overrides": run.overrides,
+        "non_default": non_default,
         "params": params,
         "plots": out.plots,
         "tables": out.tables,
     });
-    if let Some(v) = vtk {
+    if let Some(v) = run.vtk {
         meta["vtk"] = serde_json::to_value(v)?;
     }
     std::fs::write(
@@ -252,31 +452,32 @@ fn write_case_files(
     Ok(())
 }
 
-/// `summary.csv`: every gated row of every registered case's current report, plus a failing
-/// `completed` row for each case of this run that did not complete.
-pub fn write_summary(
-    out: &Path,
-    registry: &[&dyn Case],
-    results: &[CaseResult],
-) -> anyhow::Result<()> {
+/// The gated rows of the cases of `registry` with files in `out`: for a case whose last run
+/// stopped (its [`FailureMarker`] says so), one failing `completed` row (variant empty); for
+/// every other case, every gated row of its `metrics.csv`. Made from the files alone, so that
+/// a failure is kept until the case passes again.
+pub fn summary_rows(out: &Path, registry: &[&dyn Case]) -> anyhow::Result<Vec<MetricRow>> {
     let mut rows = Vec::new();
     for case in registry {
-        if let Some(r) = results.iter().find(|r| r.id == case.id())
-            && r.error.is_some()
+        let dir = out.join(case.id());
+        if let Some(marker) = FailureMarker::read(&dir)?
+            && marker.stopped.is_some()
         {
             rows.push(MetricRow {
                 case: case.id().into(),
                 variant: String::new(),
-                metric: "completed".into(),
+                metric: metrics::COMPLETED.into(),
                 value: 0.0,
                 unit: "1".into(),
                 reference: Some(1.0),
                 threshold: Some(0.0),
                 pass: Some(Verdict::Fail),
+                lower: None,
+                parameters: Some(marker.parameters),
             });
             continue;
         }
-        let path = out.join(case.id()).join("metrics.csv");
+        let path = dir.join("metrics.csv");
         if path.exists() {
             rows.extend(
                 metrics::read_csv(&path)?
@@ -285,6 +486,12 @@ pub fn write_summary(
             );
         }
     }
+    Ok(rows)
+}
+
+/// Writes `out/summary.csv`: the [`summary_rows`].
+pub fn write_summary(out: &Path, registry: &[&dyn Case]) -> anyhow::Result<()> {
+    let rows = summary_rows(out, registry)?;
     std::fs::create_dir_all(out)?;
     write_atomic(&out.join("summary.csv"), |tmp| {
         metrics::write_csv(tmp, &rows)
@@ -292,8 +499,19 @@ pub fn write_summary(
 }
 
 fn print_result(r: &CaseResult) {
+    let set = if r.overrides.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "    non-standard run (parameters set: {}): the verdicts are not the profile's",
+            crate::params::assignments(&r.overrides)
+        )
+    };
     if let Some(e) = &r.error {
         eprintln!("FAILED  {e}");
+        if !set.is_empty() {
+            eprintln!("{set}");
+        }
         return;
     }
     let gates: Vec<&MetricRow> = r.rows.iter().filter(|x| x.pass.is_some()).collect();
@@ -304,10 +522,18 @@ fn print_result(r: &CaseResult) {
         r.wall_time.as_secs_f64(),
         gates.len()
     );
+    if !set.is_empty() {
+        println!("{set}");
+    }
     for n in &r.notes {
         println!("    note: {n}");
     }
     for g in gates {
+        let bound = match (g.reference, g.lower) {
+            (Some(x), _) => format!(" around reference {x}"),
+            (None, Some(lo)) => format!(" with lower bound {lo}"),
+            (None, None) => String::new(),
+        };
         println!(
             "    {:<6} {:<40} {:<24} {:>12} {:<6} threshold {}{}",
             g.pass.map(|p| p.to_string()).unwrap_or_default(),
@@ -316,9 +542,43 @@ fn print_result(r: &CaseResult) {
             format!("{:.5}", g.value),
             g.unit,
             g.threshold.map(|t| t.to_string()).unwrap_or_default(),
-            g.reference
-                .map(|x| format!(" around reference {x}"))
-                .unwrap_or_default(),
+            bound,
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn without_git_the_commit_is_unknown() {
+        let d = tempfile::tempdir().unwrap();
+        let g = GitState::of(d.path());
+        assert_eq!(
+            g,
+            GitState {
+                commit: "unknown".into(),
+                dirty: None
+            }
+        );
+        assert_eq!(g.short(), "unknown");
+        let g = GitState {
+            commit: "0123456789abcdef".into(),
+            dirty: Some(true),
+        };
+        assert_eq!(g.short(), "0123456 (dirty)");
+    }
+
+    #[test]
+    fn overrides_are_the_parameters_that_differ() {
+        let base = json!({"dx": 0.01, "schemes": ["a", "b"], "flag": false});
+        let params = json!({"dx": 0.01, "schemes": ["a"], "flag": false});
+        assert_eq!(differing(&base, &params), {
+            let mut m = Map::new();
+            m.insert("schemes".into(), json!(["a"]));
+            m
+        });
+        assert!(differing(&base, &base).is_empty());
     }
 }

@@ -143,6 +143,53 @@ fn a_huge_scene_of_every_case_is_refused_before_anything_runs() {
     );
 }
 
+fn run_quick(args: &[&str]) -> (i32, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut all = vec!["--quiet", "run"];
+    all.extend(args);
+    all.extend(["--profile", "quick"]);
+    harness(&all, &dir.path().join("reports"))
+}
+
+#[test]
+fn a_variant_with_gates_that_stops_fails_the_case() {
+    // Issue 17: this stops at step 2 and exited 0 with "0 gates".
+    let (code, out, err) = run_quick(&[
+        "droplet-collision",
+        "--set",
+        r#"schemes=["geometric-fit"]"#,
+        "--set",
+        "density_error_limit=0.001",
+    ]);
+    assert_eq!(code, 1, "{out}{err}");
+    for needle in [
+        "FAILED  droplet-collision",
+        "variant geometric-fit stopped",
+        "non-standard run",
+        "gate `radius_error` (variant `*`) of gates.json judged no row",
+    ] {
+        assert!(out.contains(needle), "`{out}` lacks `{needle}`");
+    }
+    let completed = out
+        .lines()
+        .find(|l| l.contains("geometric-fit") && l.contains(" completed "))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(completed.trim_start().starts_with("fail "), "{completed}");
+}
+
+#[test]
+fn an_expected_failure_does_not_cover_another_profile() {
+    // Issue 17: the drift of 0.474 dx was reported xfail at the quick profile, where the
+    // expected failure of Wendland C2 was never measured.
+    let (code, out, err) = run_quick(&["hydrostatic", "--set", "h_over_dx=1.2"]);
+    assert_eq!(code, 1, "{out}{err}");
+    let drift = out
+        .lines()
+        .find(|l| l.contains("wendland-c2") && l.contains("mean_displacement_over_dx"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(drift.trim_start().starts_with("fail "), "{drift}");
+}
+
 #[test]
 fn list_prints_every_case_with_a_description() {
     let dir = tempfile::tempdir().unwrap();

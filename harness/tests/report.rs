@@ -116,6 +116,14 @@ fn report_from_a_synthetic_output_dir() {
             rows.push(MetricRow::info(scheme, m, v, u));
         }
     }
+    // A scheme that stopped (its `completed` gate fails) and an expected failure that passes.
+    let mut stopped = gated("kgc", "completed", 0.0, 0.0);
+    stopped.reference = Some(1.0);
+    stopped.pass = Some(Verdict::Fail);
+    rows.push(stopped);
+    let mut xpass = gated("geometric", "pressure_error_area", 0.01, 0.04);
+    xpass.pass = Some(Verdict::Xpass);
+    rows.push(xpass);
     write_case(&out, &refs, "square-droplet", &mut rows, &["pressure.png"]);
     let mut rows = vec![
         MetricRow::info("none", "l2_error", 0.4, "1"),
@@ -127,7 +135,7 @@ fn report_from_a_synthetic_output_dir() {
     let text = report::render(&out, &registry, &refs).unwrap();
     // Summary: every gate, with its verdict.
     assert!(
-        text.contains("8 gates: 6 pass, 2 fail, 0 expected failures"),
+        text.contains("10 gates: 6 pass, 3 fail, 0 expected failures (xfail: recorded, not counted; the reason is in the case's reference README), 1 xpass (an expected failure that passes: remove its xfail)."),
         "{text}"
     );
     assert!(text.contains(
@@ -137,7 +145,7 @@ fn report_from_a_synthetic_output_dir() {
     let curv =
         &text[text.find("### Curvature schemes").unwrap()..text.find("### Gradient").unwrap()];
     assert!(
-        curv.contains("circle-curvature: `curvature_error` (1, max of 2 variants)"),
+        curv.contains("circle-curvature: `curvature_error` (1, largest magnitude of 2 variants)"),
         "{curv}"
     );
     assert!(curv.contains("square-droplet: `wall_time_s` (s)"), "{curv}");
@@ -147,7 +155,8 @@ fn report_from_a_synthetic_output_dir() {
         .collect();
     assert_eq!(lines[0], "| plain | 0.4 fail | 0.0015 | - | - |", "{curv}");
     assert!(!text.contains("No case of this family"));
-    assert_eq!(lines[1], "| kgc | 0.06 pass | 0.0015 | - | - |");
+    // kgc stopped in square-droplet.
+    assert_eq!(lines[1], "| kgc | 0.06 pass | 0.0015 | stopped | - |");
     assert_eq!(lines[2], "| ccsf | - | - | 0.05 pass | 30 |");
     assert_eq!(
         lines[3],

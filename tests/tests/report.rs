@@ -1,5 +1,5 @@
-//! The committed report matches the committed files: `reports/README.md` is what `harness
-//! report` makes of `reports/` and `reference-data/` with the registered cases.
+//! The committed report matches the committed files: `reports/README.md` exists and is what
+//! `harness report` makes of `reports/` and `reference-data/` with the registered cases.
 
 use harness::cases::registry;
 use std::path::Path;
@@ -8,10 +8,12 @@ use std::path::Path;
 fn committed_report_is_up_to_date() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let out = root.join("reports");
-    let Ok(committed) = std::fs::read_to_string(out.join("README.md")) else {
-        // No report committed (yet): nothing to compare.
-        return;
-    };
+    let committed = std::fs::read_to_string(out.join("README.md")).unwrap_or_else(|e| {
+        panic!(
+            "reports/README.md cannot be read ({e}): the report is part of the repository; \
+             make it with `cargo run --release -p harness -- all` (or `-- report`) and commit it"
+        )
+    });
     let fresh = harness::report::render(&out, &registry(), &root.join("reference-data"))
         .expect("the report renders");
     if fresh != committed {
