@@ -108,24 +108,42 @@ pub fn interpolate(series: &[(f64, f64)], t: f64) -> Option<f64> {
     Some(a.1 + f * (b.1 - a.1))
 }
 
-/// Mean relative error of `sim` (T, Z/a) against the data points in [t_lo, t_hi], with the
-/// simulation delayed by `shift` (its T + shift compared with the data's T).
-fn mean_rel_error(
+/// The comparison of `sim` (T, Z/a) with the data points in [t_lo, t_hi], the simulation
+/// delayed by `shift` (its T + shift compared with the data's T).
+struct Comparison {
+    /// Mean of |Z - Z_data| / Z_data (infinite when no point is compared).
+    error: f64,
+    /// Mean of (Z - Z_data) / Z_data: positive when the simulation leads (NaN when no point).
+    lead: f64,
+    /// Data points compared (those the simulated series covers).
+    points: usize,
+    /// Data points in [t_lo, t_hi].
+    in_range: usize,
+}
+
+fn compare(
     sim: &[(f64, f64)],
     data: &[(f64, f64)],
     t_lo: f64,
     t_hi: f64,
     shift: f64,
-) -> (f64, usize) {
-    let mut sum = 0.0;
-    let mut n = 0;
+) -> Comparison {
+    let (mut abs, mut signed, mut n, mut in_range) = (0.0, 0.0, 0, 0);
     for &(t, z) in data.iter().filter(|d| d.0 >= t_lo && d.0 <= t_hi) {
+        in_range += 1;
         if let Some(zs) = interpolate(sim, t - shift) {
-            sum += (zs - z).abs() / z;
+            abs += (zs - z).abs() / z;
+            signed += (zs - z) / z;
             n += 1;
         }
     }
-    (if n > 0 { sum / n as f64 } else { f64::INFINITY }, n)
+    let mean = |x: f64, empty: f64| if n > 0 { x / n as f64 } else { empty };
+    Comparison {
+        error: mean(abs, f64::INFINITY),
+        lead: mean(signed, f64::NAN),
+        points: n,
+        in_range,
+    }
 }
 
 /// The scene: the column a x 2a against the left wall of an open tank 4a x 3a.
@@ -213,8 +231,8 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
     })?;
 
     let sim_curve: Vec<(f64, f64)> = ts.rows.iter().map(|r| (r.2[3], r.2[4])).collect();
-    let (err_ko, n_ko) = mean_rel_error(&sim_curve, &ko, p.t_star_min, p.t_star_max, 0.0);
-    let (err_mm, n_mm) = mean_rel_error(&sim_curve, &mm, p.t_star_min, p.t_star_max, 0.0);
+    let ko_cmp = compare(&sim_curve, &ko, p.t_star_min, p.t_star_max, 0.0);
+    let mm_cmp = compare(&sim_curve, &mm, p.t_star_min, p.t_star_max, 0.0);
     // Best delay of the simulation against Martin & Moyce, on a grid of 0.005 in T.
     let nshift = (p.max_shift / 0.005).round() as usize;
     let (best_shift, err_mm_shifted) = (0..=nshift)
@@ -222,7 +240,7 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
             let s = k as f64 * 0.005;
             (
                 s,
-                mean_rel_error(&sim_curve, &mm, p.t_star_min, p.t_star_max, s).0,
+                compare(&sim_curve, &mm, p.t_star_min, p.t_star_max, s).error,
             )
         })
         .fold(
@@ -231,8 +249,10 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
         );
     let sp = sim.particles();
     let metrics = vec![
-        MetricRow::info(variant, "front_error_vs_koshizuka_oka", err_ko, "1"),
-        MetricRow::info(variant, "front_error_vs_martin_moyce", err_mm, "1"),
+        MetricRow::info(variant, "front_lead_vs_koshizuka_oka", ko_cmp.lead, "1"),
+        MetricRow::info(variant, "front_error_vs_koshizuka_oka", ko_cmp.error, "1"),
+        MetricRow::info(variant, "front_lead_vs_martin_moyce", mm_cmp.lead, "1"),
+        MetricRow::info(variant, "front_error_vs_martin_moyce", mm_cmp.error, "1"),
         MetricRow::info(
             variant,
             "front_error_vs_martin_moyce_shifted",
@@ -240,8 +260,22 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
             "1",
         ),
         MetricRow::info(variant, "martin_moyce_best_shift", best_shift, "1"),
-        MetricRow::info(variant, "compared_points_koshizuka_oka", n_ko as f64, "1"),
-        MetricRow::info(variant, "compared_points_martin_moyce", n_mm as f64, "1"),
+        // Reference: every data point of the compared range of T (a run that ends early, or
+        // a series that misses part of the range, compares fewer).
+        MetricRow::info(
+            variant,
+            "compared_points_koshizuka_oka",
+            ko_cmp.points as f64,
+            "1",
+        )
+        .with_reference(ko_cmp.in_range as f64),
+        MetricRow::info(
+            variant,
+            "compared_points_martin_moyce",
+            mm_cmp.points as f64,
+            "1",
+        )
+        .with_reference(mm_cmp.in_range as f64),
         MetricRow::info(
             variant,
             "max_density_error",
