@@ -813,16 +813,18 @@ pub fn render(out: &Path, registry: &[&dyn Case], reference_root: &Path) -> anyh
     };
     let profiles = distinct(metas.iter().map(|m| m.profile.clone()).collect());
     let versions = distinct(metas.iter().map(|m| m.solver_version.clone()).collect());
-    let commits = distinct(
-        metas
-            .iter()
-            .map(|m| {
-                m.git
-                    .as_ref()
-                    .map_or("not recorded".into(), GitState::short)
-            })
-            .collect(),
-    );
+    let commit_of = |m: &RunMeta| {
+        m.git
+            .as_ref()
+            .map_or("not recorded".into(), GitState::short)
+    };
+    let mut commits = distinct(metas.iter().map(|m| commit_of(m)).collect());
+    if commits.len() > 1 {
+        for c in &mut commits {
+            let n = metas.iter().filter(|m| commit_of(m) == *c).count();
+            *c = format!("{c} ({})", plural(n, "case", "cases"));
+        }
+    }
     if cases.is_empty() {
         s.push_str("No case has been run into this directory yet.\n\n");
     } else {
