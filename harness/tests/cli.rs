@@ -67,6 +67,130 @@ fn bad_input_exits_with_2_and_writes_nothing() {
 }
 
 #[test]
+fn an_empty_or_repeating_list_is_bad_input_for_every_list_parameter() {
+    // Every list parameter of every case selects what runs: an empty one runs nothing.
+    let mut lists = 0;
+    for case in harness::cases::registry() {
+        let defaults = case.base_defaults();
+        for spec in case.specs() {
+            let Some(items) = defaults[spec.key].as_array() else {
+                continue;
+            };
+            lists += 1;
+            let empty = format!("{}=[]", spec.key);
+            assert_rejected(
+                &["run", case.id(), "--profile", "quick", "--set", &empty],
+                &[
+                    &format!("`{}`", spec.key),
+                    case.id(),
+                    "an empty list",
+                    "a non-empty list of distinct items",
+                ],
+            );
+            let twice = format!("{}=[{},{}]", spec.key, items[0], items[0]);
+            assert_rejected(
+                &["run", case.id(), "--profile", "quick", "--set", &twice],
+                &[&format!("`{}`", spec.key), "is listed twice"],
+            );
+        }
+    }
+    // schemes of six cases, r_over_dx and noise of circle-curvature.
+    assert!(lists >= 8, "{lists} list parameters");
+}
+
+/// Parameters that ask each case for a scene above the particle limit (2 10^6).
+const HUGE: &[(&str, &[&str])] = &[
+    ("hydrostatic", &["depth=1000"]),
+    ("dam-break", &["dx=1e-6"]),
+    (
+        "circle-curvature",
+        &["r_over_dx=[10, 1000]", "slab_width=1000"],
+    ),
+    ("square-droplet", &["dx=1e-8"]),
+    ("droplet-collision", &["dx=1e-8"]),
+    ("gradient-linear", &["x_max=1"]),
+    ("gradient-gaussian", &["depth=1"]),
+    ("gradient-surface-gaussian", &["dx=1e-9"]),
+    ("marangoni-layer", &["length=10"]),
+    ("conduction-gaussian", &["half_side=1"]),
+];
+
+#[test]
+fn a_huge_scene_of_every_case_is_refused_before_anything_runs() {
+    for case in harness::cases::registry() {
+        let (_, sets) = HUGE
+            .iter()
+            .find(|(id, _)| *id == case.id())
+            .unwrap_or_else(|| panic!("HUGE has no entry for case {}", case.id()));
+        let mut args = vec!["run", case.id()];
+        for s in *sets {
+            args.extend(["--set", s]);
+        }
+        assert_rejected(
+            &args,
+            &[
+                &format!("case {}", case.id()),
+                "particles",
+                "more than the limit of 2000000",
+                "MELTSPH_MAX_PARTICLES",
+            ],
+        );
+    }
+    // circle-curvature's largest resolution alone is 3 10^6 particles: refused too.
+    assert_rejected(
+        &["run", "circle-curvature", "--set", "r_over_dx=[1000]"],
+        &["about 3.148e6 particles"],
+    );
+}
+
+fn run_quick(args: &[&str]) -> (i32, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut all = vec!["--quiet", "run"];
+    all.extend(args);
+    all.extend(["--profile", "quick"]);
+    harness(&all, &dir.path().join("reports"))
+}
+
+#[test]
+fn a_variant_with_gates_that_stops_fails_the_case() {
+    // Issue 17: this stops at step 2 and exited 0 with "0 gates".
+    let (code, out, err) = run_quick(&[
+        "droplet-collision",
+        "--set",
+        r#"schemes=["geometric-fit"]"#,
+        "--set",
+        "density_error_limit=0.001",
+    ]);
+    assert_eq!(code, 1, "{out}{err}");
+    for needle in [
+        "FAILED  droplet-collision",
+        "variant geometric-fit stopped",
+        "non-standard run",
+        "gate `radius_error` (variant `*`) of gates.json judged no row",
+    ] {
+        assert!(out.contains(needle), "`{out}` lacks `{needle}`");
+    }
+    let completed = out
+        .lines()
+        .find(|l| l.contains("geometric-fit") && l.contains(" completed "))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(completed.trim_start().starts_with("fail "), "{completed}");
+}
+
+#[test]
+fn an_expected_failure_does_not_cover_another_profile() {
+    // Issue 17: the drift of 0.474 dx was reported xfail at the quick profile, where the
+    // expected failure of Wendland C2 was never measured.
+    let (code, out, err) = run_quick(&["hydrostatic", "--set", "h_over_dx=1.2"]);
+    assert_eq!(code, 1, "{out}{err}");
+    let drift = out
+        .lines()
+        .find(|l| l.contains("wendland-c2") && l.contains("mean_displacement_over_dx"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(drift.trim_start().starts_with("fail "), "{drift}");
+}
+
+#[test]
 fn list_prints_every_case_with_a_description() {
     let dir = tempfile::tempdir().unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_harness"))
