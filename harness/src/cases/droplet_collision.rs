@@ -8,13 +8,19 @@
 //!
 //! The merged radius is measured from the surface particles: the mean distance of the detected
 //! surface particles from the centroid, plus dx / 2 (a surface particle's centre lies half a
-//! spacing inside the boundary of the area it carries). That measure is compared with the radius
-//! of the particles' actual area, sqrt(sum m/rho / pi) (the reference that matches it), and with
-//! the analytic sqrt(2) r0 of the paper.
+//! spacing inside the boundary of the area it carries). It is compared with the analytic
+//! sqrt(2) r0, as the paper compares its 14.18 mm, and, for information, with the radius of the
+//! particles' actual area, sqrt(sum m/rho / pi).
+//!
+//! The merged droplet oscillates in its mode 2 and comes to rest: the period and the damping
+//! rate of the signed deformation (Ixx - Iyy) / (Ixx + Iyy) are compared with the linear theory
+//! of a viscous two-dimensional drop ([`capillary_mode`]), and the time after which the
+//! deformation stays below a threshold ("equilibrium") with the paper's 30 ms.
 
 use meltsph::physics::{DensityDiffusion, Viscosity, Xsph};
 use meltsph::surface::{CurvatureScheme, SurfaceClass, SurfacePhysics};
 use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, Vec2, observe};
+use serde::Deserialize;
 use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
@@ -22,7 +28,7 @@ use crate::case_params;
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
-use crate::scenes::{DeltaChoice, drive_with_fields, surface_fields};
+use crate::scenes::{DeltaChoice, drive_custom, surface_fields};
 
 case_params! {
     /// Parameters of the collision (defaults: Table 2 of the paper).
@@ -80,18 +86,131 @@ pub fn case() -> CaseDef<DropletCollisionParams> {
     }
 }
 
+/// The liquid of Table 2 and the numerics shared by the droplet cases (`droplet-collision`,
+/// `droplet-drift`): no gravity, constant viscosity, delta-SPH, XSPH, surface tension by one
+/// curvature scheme.
+#[derive(Clone, Copy, Debug)]
+pub struct DropletFluid {
+    /// Density rho0 (kg/m^3).
+    pub rho0: f64,
+    /// Dynamic viscosity (Pa s); 0 is inviscid.
+    pub mu: f64,
+    /// Surface tension coefficient (N/m).
+    pub sigma: f64,
+    /// Artificial speed of sound (m/s).
+    pub c0: f64,
+    /// delta-SPH coefficient (Eq. 4); 0 switches it off.
+    pub delta: f64,
+    /// XSPH coefficient; 0 switches it off.
+    pub xsph: f64,
+    /// Kernel.
+    pub kernel: KernelKind,
+    /// Surface delta function of the tension force.
+    pub surface_delta: DeltaChoice,
+    /// The relative density error that stops the run.
+    pub density_error_limit: f64,
+}
+
+/// The [`DropletFluid`] of a case's parameter struct, which has the fields of the same names.
+macro_rules! droplet_fluid_of {
+    ($p:expr) => {
+        $crate::cases::droplet_collision::DropletFluid {
+            rho0: $p.rho0,
+            mu: $p.mu,
+            sigma: $p.sigma,
+            c0: $p.c0,
+            delta: $p.delta,
+            xsph: $p.xsph,
+            kernel: $p.kernel,
+            surface_delta: $p.surface_delta,
+            density_error_limit: $p.density_error_limit,
+        }
+    };
+}
+
+impl DropletFluid {
+    /// The physics at spacing `dx` with surface tension by `scheme`.
+    pub fn physics(&self, dx: f64, scheme: CurvatureScheme) -> Physics {
+        let mut physics = Physics::new(dx, self.rho0, self.c0);
+        physics.kernel = self.kernel;
+        physics.viscosity = (self.mu > 0.0).then_some(Viscosity::Constant { mu: self.mu });
+        physics.density_diffusion =
+            (self.delta > 0.0).then_some(DensityDiffusion::molteni_colagrossi(self.delta));
+        physics.xsph = (self.xsph > 0.0).then_some(Xsph { eps: self.xsph });
+        let mut surface = SurfacePhysics::tension(self.sigma, scheme);
+        if let Some(t) = surface.tension.as_mut() {
+            t.delta = self.surface_delta.resolve(scheme);
+        }
+        physics.surface = Some(surface);
+        physics.density_error_limit = Some(self.density_error_limit);
+        physics
+    }
+}
+
+/// The paper's numbers for this case (`reference-data/droplet-collision/paper.json`).
+#[derive(Clone, Copy, Debug, Deserialize)]
+struct PaperNumbers {
+    /// The merged radius of the paper's simulation (mm).
+    merged_radius_mm: f64,
+    /// "reaching an equilibrium state at around t = 30 ms" (ms).
+    equilibrium_time_ms: f64,
+}
+
+/// How many extrema of the signed deformation measure the oscillation: the first five, two
+/// periods after the merger (the amplitude there is 0.4 to 0.07; later the spurious currents
+/// of the lattice set a floor of a few percent).
+const OSCILLATION_EXTREMA: usize = 5;
+
+/// The mode-2 shape measure of the second moments: (Ixx - Iyy) / (Ixx + Iyy), signed (positive
+/// when elongated along x, the collision axis), and the anisotropy
+/// sqrt((Ixx - Iyy)^2 + 4 Ixy^2) / (Ixx + Iyy) (the same for any orientation: the difference of
+/// the principal moments over their sum; (a^2 - b^2) / (a^2 + b^2) for an ellipse of semi-axes a, b).
+fn deformation(sp: &Particles) -> (f64, f64) {
+    let (ixx, iyy, ixy) = observe::second_moments(sp);
+    let signed = (ixx - iyy) / (ixx + iyy);
+    let anisotropy = ((ixx - iyy).powi(2) + 4.0 * ixy * ixy).sqrt() / (ixx + iyy);
+    (signed, anisotropy)
+}
+
+/// The largest relative density error of the fluid seen in a run, and the time it was seen.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DensityPeak {
+    /// max |rho - rho0| / rho0.
+    pub error: f64,
+    /// When (s).
+    pub time: f64,
+}
+
+impl DensityPeak {
+    /// Takes the state of `sim` into account (called before every step and at the end).
+    pub fn observe(&mut self, sim: &Simulation, rho0: f64) {
+        let e = observe::max_density_error(sim.particles(), rho0);
+        if e > self.error {
+            *self = Self {
+                error: e,
+                time: sim.time(),
+            };
+        }
+    }
+}
+
 struct Outcome {
     metrics: Vec<MetricRow>,
     stats: RunStats,
     state: Particles,
+    oscillation: Option<MeasuredOscillation>,
+    theory: Option<CapillaryMode>,
 }
 
 fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
+    let paper: PaperNumbers = ctx.reference.json("paper.json")?;
     let mut ts = TimeSeries::new(&[
         "kinetic_energy_J_per_m",
         "max_density_error_rel",
         "ixx_m2",
         "iyy_m2",
+        "ixy_m2",
+        "signed_deformation_1",
         "deformation_1",
         "momentum_x_kg_per_s",
         "momentum_y_kg_per_s",
@@ -99,7 +218,7 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
     let mut out = CaseOutput::default();
     let mut outcomes = Vec::new();
     for &scheme in &p.schemes {
-        match run_scheme(p, scheme, ctx, &mut ts) {
+        match run_scheme(p, scheme, &paper, ctx, &mut ts) {
             Ok(o) => outcomes.push((scheme, o)),
             Err(CaseError::Simulation { variant, source }) => out.record_stop(&variant, &source),
             Err(e) => return Err(e),
@@ -114,13 +233,19 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
     ke.y_log = true;
     ke.legend = Legend::UpperRight;
     let mut def = LineChart::new(
-        "Deformation of the merged droplet",
+        "Deformation of the merged droplet (equilibrium: below the threshold from then on)",
         "time (s)",
-        "|Ixx - Iyy| / (Ixx + Iyy) (1)",
+        "sqrt((Ixx - Iyy)^2 + 4 Ixy^2) / (Ixx + Iyy) (1)",
     );
     def.y_log = true;
-    def.legend = Legend::UpperRight;
-    for (scheme, _) in &outcomes {
+    def.legend = Legend::LowerLeft;
+    let mut signed = LineChart::new(
+        "Mode-2 oscillation of the merged droplet against linear theory",
+        "time (s)",
+        "(Ixx - Iyy) / (Ixx + Iyy) (1)",
+    );
+    signed.legend = Legend::UpperRight;
+    for (scheme, o) in &outcomes {
         ke.add(Series::new(
             scheme.name(),
             ts.series(scheme.name(), "kinetic_energy_J_per_m"),
@@ -131,6 +256,46 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
             ts.series(scheme.name(), "deformation_1"),
             Mark::Line,
         ));
+        signed.add(Series::new(
+            scheme.name(),
+            ts.series(scheme.name(), "signed_deformation_1"),
+            Mark::Line,
+        ));
+        if let Some(m) = &o.oscillation {
+            signed.add(
+                Series::new(
+                    format!("{}: extrema measured", scheme.name()),
+                    m.extrema.clone(),
+                    Mark::Circles,
+                )
+                .color(crate::plot::color_for(scheme.name())),
+            );
+        }
+    }
+    // Linear theory from the first extremum of the first scheme that has one.
+    if let Some((scheme, (t1, y1), mode)) = outcomes.iter().find_map(|(s, o)| {
+        let m = o.oscillation.as_ref()?;
+        Some((*s, m.extrema[0], o.theory?))
+    }) {
+        let n = 200;
+        let curve = |envelope: bool| -> Vec<(f64, f64)> {
+            (0..=n)
+                .map(|k| {
+                    let t = t1 + (p.end_time - t1) * k as f64 / n as f64;
+                    let a = y1 * (-mode.damping * (t - t1)).exp();
+                    let phase = 2.0 * std::f64::consts::PI * (t - t1) / mode.period;
+                    (t, if envelope { a.abs() } else { a * phase.cos() })
+                })
+                .collect()
+        };
+        let label = format!(
+            "linear theory (period {:.2} ms, damping {:.1} 1/s), from the first extremum of {}",
+            mode.period * 1e3,
+            mode.damping,
+            scheme.name()
+        );
+        signed.add(Series::new(label.clone(), curve(false), Mark::Dashed));
+        def.add(Series::new(label, curve(true), Mark::Dashed));
     }
     def.add(Series::new(
         format!("equilibrium threshold {}", p.equilibrium_deformation),
@@ -142,8 +307,10 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
     ));
     ke.save(&ctx.out.join("kinetic_energy.png"))?;
     def.save(&ctx.out.join("deformation.png"))?;
+    signed.save(&ctx.out.join("oscillation.png"))?;
     plots.push("kinetic_energy.png".to_string());
     plots.push("deformation.png".to_string());
+    plots.push("oscillation.png".to_string());
     for (scheme, o) in &outcomes {
         let name = format!("merged_{}.png", scheme.name());
         let s = &o.state;
@@ -178,6 +345,7 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
 fn run_scheme(
     p: &DropletCollisionParams,
     scheme: CurvatureScheme,
+    paper: &PaperNumbers,
     ctx: &mut RunContext,
     ts: &mut TimeSeries,
 ) -> Result<Outcome, CaseError> {
@@ -192,34 +360,24 @@ fn run_scheme(
             particles.push(Kind::Fluid, x, v, p.rho0, p.rho0 * p.dx * p.dx);
         }
     }
-    let mut physics = Physics::new(p.dx, p.rho0, p.c0);
-    physics.kernel = p.kernel;
-    physics.viscosity = (p.mu > 0.0).then_some(Viscosity::Constant { mu: p.mu });
-    physics.density_diffusion =
-        (p.delta > 0.0).then_some(DensityDiffusion::molteni_colagrossi(p.delta));
-    physics.xsph = (p.xsph > 0.0).then_some(Xsph { eps: p.xsph });
-    let mut surface = SurfacePhysics::tension(p.sigma, scheme);
-    if let Some(t) = surface.tension.as_mut() {
-        t.delta = p.surface_delta.resolve(scheme);
-    }
-    physics.surface = Some(surface);
-    physics.density_error_limit = Some(p.density_error_limit);
+    let physics = droplet_fluid_of!(p).physics(p.dx, scheme);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let mass = observe::fluid_mass(sim.particles());
-    let deformation = |sp: &Particles| {
-        let (ixx, iyy, _) = observe::second_moments(sp);
-        ((ixx - iyy) / (ixx + iyy)).abs()
-    };
-    let (steps, wall) = drive_with_fields(
+    // The largest density error of the run and when it occurs, read before every step and at
+    // the end.
+    let mut density_peak = DensityPeak::default();
+    let (steps, wall) = drive_custom(
         &mut sim,
         variant,
         p.end_time,
         p.output_dt,
         ctx,
+        |s| density_peak.observe(s, p.rho0),
         surface_fields,
         |s| {
             let sp = s.particles();
-            let (ixx, iyy, _) = observe::second_moments(sp);
+            let (ixx, iyy, ixy) = observe::second_moments(sp);
+            let (signed, anisotropy) = deformation(sp);
             let m = observe::momentum(sp);
             ts.push(
                 s.time(),
@@ -229,19 +387,27 @@ fn run_scheme(
                     observe::max_density_error(sp, p.rho0),
                     ixx,
                     iyy,
-                    deformation(sp),
+                    ixy,
+                    signed,
+                    anisotropy,
                     m.x,
                     m.y,
                 ],
             );
         },
     )?;
-    // Equilibrium: the first output time after which the deformation stays below the threshold.
+    density_peak.observe(&sim, p.rho0);
+    // Equilibrium: the first output time after which the anisotropy stays below the threshold
+    // (NaN when it is above it at the end: not reached).
     let history = ts.series(variant, "deformation_1");
     let equilibrium = history
         .iter()
         .rposition(|&(_, d)| d >= p.equilibrium_deformation)
-        .map_or(Some(0.0), |k| history.get(k + 1).map(|h| h.0));
+        .map_or(0.0, |k| history.get(k + 1).map_or(f64::NAN, |h| h.0));
+    let oscillation = measure_oscillation(
+        &ts.series(variant, "signed_deformation_1"),
+        OSCILLATION_EXTREMA,
+    );
     let class: Vec<SurfaceClass> = sim
         .analyse_surface()
         .map(|s| s.class.clone())
@@ -260,42 +426,38 @@ fn run_scheme(
     let r_area = (observe::fluid_volume(&sp) / std::f64::consts::PI).sqrt();
     let r_analytic = std::f64::consts::SQRT_2 * p.r0;
     let momentum = observe::momentum(&sp).norm() / (mass * p.u0.max(1e-30));
-    let mut metrics = vec![
+    // Linear theory of the merged droplet's own area.
+    let theory = capillary_mode(2, r_area, p.rho0, p.mu, p.sigma);
+    let (t_lin, g_lin) = theory.map_or((f64::NAN, f64::NAN), |m| (m.period, m.damping));
+    let (t_meas, g_meas) = oscillation
+        .as_ref()
+        .map_or((f64::NAN, f64::NAN), |m| (m.period, m.damping));
+    let metrics = vec![
         MetricRow::info(variant, "completed", 1.0, "1").with_reference(1.0),
-        MetricRow::info(variant, "radius_mm", radius * 1e3, "mm").with_reference(r_area * 1e3),
-        MetricRow::info(
-            variant,
-            "radius_error",
-            (radius - r_area).abs() / r_area,
-            "1",
-        ),
-        MetricRow::info(
-            variant,
-            "radius_error_vs_sqrt2_r0",
-            (radius - r_analytic).abs() / r_analytic,
-            "1",
-        ),
+        MetricRow::info(variant, "radius_mm", radius * 1e3, "mm").with_reference(r_analytic * 1e3),
+        MetricRow::info(variant, "paper_radius_mm", paper.merged_radius_mm, "mm")
+            .with_reference(r_analytic * 1e3),
         MetricRow::info(variant, "area_radius_mm", r_area * 1e3, "mm")
             .with_reference(r_analytic * 1e3),
-        MetricRow::info(variant, "momentum_drift", momentum, "1"),
-        MetricRow::info(variant, "final_deformation", deformation(&sp), "1"),
         MetricRow::info(
             variant,
-            "max_density_error",
-            observe::max_density_error(&sp, p.rho0),
+            "radius_error_vs_area",
+            (radius - r_area) / r_area,
             "1",
         ),
+        MetricRow::info(variant, "equilibrium_time_ms", equilibrium * 1e3, "ms")
+            .with_reference(paper.equilibrium_time_ms),
+        MetricRow::info(variant, "oscillation_period_ms", t_meas * 1e3, "ms")
+            .with_reference(t_lin * 1e3),
+        MetricRow::info(variant, "oscillation_period_ratio", t_meas / t_lin, "1")
+            .with_reference(1.0),
+        MetricRow::info(variant, "damping_rate", g_meas, "1/s").with_reference(g_lin),
+        MetricRow::info(variant, "damping_rate_ratio", g_meas / g_lin, "1").with_reference(1.0),
+        MetricRow::info(variant, "momentum_drift", momentum, "1"),
+        MetricRow::info(variant, "final_deformation", deformation(&sp).1, "1"),
+        MetricRow::info(variant, "max_density_error", density_peak.error, "1"),
+        MetricRow::info(variant, "max_density_error_time", density_peak.time, "s"),
     ];
-    match equilibrium {
-        Some(t) => metrics.push(MetricRow::info(
-            variant,
-            "equilibrium_time_ms",
-            t * 1e3,
-            "ms",
-        )),
-        None => metrics
-            .push(MetricRow::info(variant, "equilibrium_reached", 0.0, "1").with_reference(1.0)),
-    }
     Ok(Outcome {
         metrics,
         stats: RunStats {
@@ -305,5 +467,201 @@ fn run_scheme(
             wall_time: wall,
         },
         state: sp,
+        oscillation,
+        theory,
     })
+}
+
+/// A damped capillary mode, amplitude ~ exp(-damping t) cos(2 pi t / period).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CapillaryMode {
+    /// Oscillation period (s).
+    pub period: f64,
+    /// Amplitude damping rate (1/s).
+    pub damping: f64,
+}
+
+/// Mode `n` of the linear capillary oscillation of a viscous two-dimensional drop (a liquid
+/// cylinder of radius `radius` in vacuum, no gravity): the root s = -gamma + i omega of the
+/// dispersion relation of the linearised Navier-Stokes equations (derivation in
+/// `reference-data/droplet-collision/README.md`). The flow is grad phi + curl(psi e_z) with
+/// phi = A r^n cos(n theta) e^{st}, psi = B I_n(q r) sin(n theta) e^{st}, q^2 = s rho / mu;
+/// no tangential stress and the normal stress balance p - 2 mu du_r/dr = sigma (n^2 - 1) eta / R^2
+/// at r = R, with the kinematic condition s eta = u_r. Inviscid limit: omega^2 =
+/// n (n^2 - 1) sigma / (rho R^3) (Rayleigh); weak viscosity: gamma = 2 n (n - 1) mu / (rho R^2).
+/// `None` when the mode does not oscillate (overdamped) or the root is not found.
+pub fn capillary_mode(n: u32, radius: f64, rho: f64, mu: f64, sigma: f64) -> Option<CapillaryMode> {
+    type C = nalgebra::Complex<f64>;
+    let nf = n as f64;
+    let r = radius;
+    let omega0 = (nf * (nf * nf - 1.0) * sigma / (rho * r.powi(3))).sqrt();
+    let weak = 2.0 * nf * (nf - 1.0) * mu / (rho * r * r);
+    if mu == 0.0 {
+        return Some(CapillaryMode {
+            period: 2.0 * std::f64::consts::PI / omega0,
+            damping: 0.0,
+        });
+    }
+    // z I_n'(z) / I_n(z) = n + z I_{n+1}(z) / I_n(z), the ratio by the continued fraction
+    // I_{k+1} / I_k = 1 / (2 (k + 1) / z + I_{k+2} / I_{k+1}) summed from the tail (stable for
+    // every z: I is the minimal solution of the recurrence).
+    let log_derivative = |z: C| -> C {
+        let depth = n as usize + 60 + 4 * z.norm().ceil() as usize;
+        let mut t = C::new(0.0, 0.0);
+        for k in (n as usize + 1..=depth).rev() {
+            t = C::new(1.0, 0.0) / (C::new(2.0 * k as f64, 0.0) / z + t);
+        }
+        C::new(nf, 0.0) + z * t
+    };
+    // The determinant of the two boundary conditions for (A, B I_n(qR)), eta eliminated.
+    let det = |s: C| -> C {
+        let q = (s * rho / mu).sqrt();
+        let zd = log_derivative(q * r);
+        let c = C::new(sigma * (nf * nf - 1.0) / (r * r), 0.0) / s;
+        let a11 = C::new(2.0 * nf * (nf - 1.0) * r.powi(n as i32 - 2), 0.0);
+        let a12 = q * q + (C::new(nf * nf, 0.0) - zd) * (2.0 / (r * r));
+        let a21 = -s * (rho * r.powi(n as i32))
+            - C::new(2.0 * mu * nf * (nf - 1.0) * r.powi(n as i32 - 2), 0.0)
+            - c * (nf * r.powi(n as i32 - 1));
+        let a22 = -(zd - 1.0) * (2.0 * mu * nf / (r * r)) - c * (nf / r);
+        a11 * a22 - a12 * a21
+    };
+    // Secant iteration from the weakly damped estimate.
+    let mut s0 = C::new(-weak, omega0);
+    let mut s1 = s0 * 1.01;
+    let (mut f0, mut f1) = (det(s0), det(s1));
+    for _ in 0..200 {
+        if f1 == f0 {
+            break;
+        }
+        let s2 = s1 - f1 * (s1 - s0) / (f1 - f0);
+        (s0, f0) = (s1, f1);
+        s1 = s2;
+        f1 = det(s1);
+        if (s1 - s0).norm() <= 1e-13 * s1.norm() {
+            break;
+        }
+    }
+    let converged = det(s1).norm() <= 1e-9 * det(C::new(-weak, omega0)).norm();
+    (converged && s1.im > 1e-6 * omega0 && s1.re < 0.0).then(|| CapillaryMode {
+        period: 2.0 * std::f64::consts::PI / s1.im,
+        damping: -s1.re,
+    })
+}
+
+/// A damped oscillation measured from its extrema: `period` from the mean spacing of the
+/// extrema (two per period), `damping` the least-squares decay rate of the half peak-to-peak
+/// amplitudes of successive extrema (each at the mid-time of its pair).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeasuredOscillation {
+    /// Period (s).
+    pub period: f64,
+    /// Amplitude decay rate (1/s).
+    pub damping: f64,
+    /// (time, value) of the extrema used.
+    pub extrema: Vec<(f64, f64)>,
+}
+
+/// The first `count` interior extrema of a sampled signal (a sample above or below both
+/// neighbours; a parabola through the three samples places it between samples), and the
+/// period and decay rate they give; `None` with fewer than `count` (at least 3) extrema.
+pub fn measure_oscillation(series: &[(f64, f64)], count: usize) -> Option<MeasuredOscillation> {
+    let mut extrema = Vec::new();
+    for w in series.windows(3) {
+        let [(t0, y0), (t1, y1), (_, y2)] = [w[0], w[1], w[2]];
+        // A turn, or the first sample of a flat top.
+        if (y1 - y0) * (y2 - y1) < 0.0 || (y1 != y0 && y2 == y1) {
+            let curvature = y0 - 2.0 * y1 + y2;
+            let shift = if curvature != 0.0 {
+                0.5 * (y0 - y2) / curvature
+            } else {
+                0.0
+            };
+            extrema.push((t1 + shift * (t1 - t0), y1 - 0.25 * (y0 - y2) * shift));
+        }
+        if extrema.len() == count {
+            break;
+        }
+    }
+    if count < 3 || extrema.len() < count {
+        return None;
+    }
+    let period = 2.0 * (extrema[count - 1].0 - extrema[0].0) / (count - 1) as f64;
+    let amplitudes: Vec<(f64, f64)> = extrema
+        .windows(2)
+        .map(|e| {
+            (
+                0.5 * (e[0].0 + e[1].0),
+                (0.5 * (e[1].1 - e[0].1).abs()).ln(),
+            )
+        })
+        .collect();
+    let m = amplitudes.len() as f64;
+    let (st, sl) = amplitudes
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(t, l)| (a + t, b + l));
+    let (tm, lm) = (st / m, sl / m);
+    let (num, den) = amplitudes.iter().fold((0.0, 0.0), |(n, d), &(t, l)| {
+        (n + (t - tm) * (l - lm), d + (t - tm) * (t - tm))
+    });
+    Some(MeasuredOscillation {
+        period,
+        damping: -num / den,
+        extrema,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_capillary_mode_has_the_rayleigh_and_the_weak_damping_limits() {
+        // Table 2's liquid at the merged radius sqrt(2) r0.
+        let (r, rho, sigma) = (std::f64::consts::SQRT_2 * 0.01, 1.0, 0.1);
+        let omega0 = (6.0 * sigma / (rho * r.powi(3))).sqrt();
+        let inviscid = capillary_mode(2, r, rho, 0.0, sigma).unwrap();
+        assert!((inviscid.period * omega0 / (2.0 * std::f64::consts::PI) - 1.0).abs() < 1e-12);
+        // Weak viscosity: gamma -> 4 mu / (rho R^2); the first correction is of relative size
+        // sqrt(nu / (omega R^2)) (the vortical boundary layer), 3e-3 here.
+        let mu = 1e-6;
+        let weak = capillary_mode(2, r, rho, mu, sigma).unwrap();
+        let gamma = 4.0 * mu / (rho * r * r);
+        let layer = (mu / rho / (omega0 * r * r)).sqrt();
+        assert!((weak.damping / gamma - 1.0).abs() < 2.0 * layer, "{weak:?}");
+        assert!((weak.period * omega0 / (2.0 * std::f64::consts::PI) - 1.0).abs() < 1e-4);
+        // Mode 3 at weak viscosity: gamma = 2 n (n - 1) nu / R^2 = 12 nu / R^2.
+        let m3 = capillary_mode(3, r, rho, mu, sigma).unwrap();
+        assert!((m3.damping / (12.0 * mu / (rho * r * r)) - 1.0).abs() < 2.0 * layer);
+        // Table 2's viscosity: damped more slowly than the weak-damping formula says (100 1/s)
+        // and longer than the inviscid period.
+        let t2 = capillary_mode(2, r, rho, 0.005, sigma).unwrap();
+        assert!(t2.damping > 60.0 && t2.damping < 100.0, "{t2:?}");
+        assert!(t2.period > inviscid.period);
+        // A very viscous drop does not oscillate.
+        assert!(capillary_mode(2, r, rho, 1.0, sigma).is_none());
+    }
+
+    #[test]
+    fn a_sampled_damped_cosine_gives_its_period_and_decay_rate() {
+        let (period, gamma, dt) = (0.014, 80.0, 0.5e-3);
+        let series: Vec<(f64, f64)> = (0..120)
+            .map(|k| {
+                let t = k as f64 * dt;
+                (
+                    t,
+                    0.6 * (-gamma * t).exp() * (2.0 * std::f64::consts::PI * t / period).cos(),
+                )
+            })
+            .collect();
+        let m = measure_oscillation(&series, 5).unwrap();
+        // The parabola through three samples places an extremum within (dt / period)^2 of a
+        // period; the extrema of a damped cosine lie gamma / omega^2 before those of the cosine,
+        // the same shift for each, so the period is exact to that order.
+        assert!((m.period / period - 1.0).abs() < 0.01, "{m:?}");
+        assert!((m.damping / gamma - 1.0).abs() < 0.02, "{m:?}");
+        assert_eq!(m.extrema.len(), 5);
+        assert!(m.extrema[0].1 < 0.0 && m.extrema[1].1 > 0.0);
+        assert!(measure_oscillation(&series[..20], 5).is_none());
+    }
 }
