@@ -127,6 +127,7 @@ macro_rules! droplet_fluid_of {
         }
     };
 }
+pub(crate) use droplet_fluid_of;
 
 impl DropletFluid {
     /// The physics at spacing `dx` with surface tension by `scheme`.

@@ -7,6 +7,7 @@ pub mod circle_curvature;
 pub mod conduction_gaussian;
 pub mod dam_break;
 pub mod droplet_collision;
+pub mod droplet_drift;
 pub mod hydrostatic;
 pub mod marangoni_layer;
 pub mod square_droplet;
@@ -29,6 +30,7 @@ pub fn registry() -> Vec<&'static dyn Case> {
                 ),
                 leak(square_droplet::case().with_report(crate::report::presets::SQUARE_DROPLET)),
                 leak(droplet_collision::case()),
+                leak(droplet_drift::case().with_report(droplet_drift::REPORT)),
                 leak(surface_gradient::linear_case().with_report(crate::report::presets::GRADIENT)),
                 leak(
                     surface_gradient::gaussian_case().with_report(crate::report::presets::GRADIENT),
