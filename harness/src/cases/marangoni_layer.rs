@@ -30,6 +30,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::cases::droplet_collision::DensityPeak;
 use crate::cases::surface_gradient::SCHEME_NAMES;
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
@@ -64,8 +65,8 @@ case_params! {
         t0: f64 = 300.0, "K", Allowed::positive();
         /// Gravitational acceleration g (keeps the surface flat).
         gravity: f64 = 9.81, "m/s^2", Allowed::positive();
-        /// Artificial speed of sound c0 (5 sqrt(g d); 800 times the surface speed).
-        c0: f64 = 0.5, "m/s", Allowed::positive();
+        /// Artificial speed of sound c0 (10 sqrt(g d), rounded: the hydrostatic density error g d / c0^2 is 1 %, a third of the paper's 3 %; 1600 times the surface speed).
+        c0: f64 = 1.0, "m/s", Allowed::positive();
         /// delta-SPH coefficient delta (Eq. 4); 0 switches it off (the default: see the reference README).
         delta: f64 = 0.0, "1", Allowed::closed(0.0, 1.0);
         /// Kernel function (the paper: cubic spline, h = 1.5 dx).
@@ -474,18 +475,24 @@ fn run_variant(
             }
         }
     };
-    // The imposed linear temperature, from the current positions, before every step.
+    // The imposed linear temperature, from the current positions, before every step; the
+    // largest density error of the run, read before every step and at the end.
     let (t0, gradient) = (p.t0, p.temperature_gradient);
+    let mut density_peak = DensityPeak::default();
     let (steps, wall) = drive_custom(
         &mut sim,
         variant,
         p.end_time,
         p.output_dt,
         ctx,
-        |s| imposed_temperature(s.particles_mut(), t0, gradient),
+        |s| {
+            density_peak.observe(s, p.rho0);
+            imposed_temperature(s.particles_mut(), t0, gradient);
+        },
         surface_fields,
         |s| sample(s, ts, &mut meas),
     )?;
+    density_peak.observe(&sim, p.rho0);
     // The free surface at the end: (x, y) of the detected surface particles, by x.
     let mut surface: Vec<(f64, f64)> = {
         let sp = sim.particles();
@@ -552,19 +559,14 @@ fn run_variant(
         MetricRow::info(variant, "profile_l2_error", profile_l2, "1"),
         MetricRow::info(variant, "net_flux_over_us_d", flux / (us * d), "1"),
         MetricRow::info(variant, "surface_slope_ratio", slope_mean / slope, "1"),
-        MetricRow::info(variant, "marangoni_stress_ratio", stress_ratio, "1"),
+        MetricRow::info(variant, "marangoni_stress_ratio", stress_ratio, "1").with_reference(1.0),
         MetricRow::info(
             variant,
             "wall_stress_ratio",
             p.mu * c1 / (-0.5 * a.tau),
             "1",
         ),
-        MetricRow::info(
-            variant,
-            "max_density_error",
-            observe::max_density_error(&sp, p.rho0),
-            "1",
-        ),
+        MetricRow::info(variant, "max_density_error", density_peak.error, "1"),
     ];
     Ok(VariantResult {
         metrics,
