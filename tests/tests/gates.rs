@@ -137,6 +137,7 @@ case_tests! {
     circle_curvature => "circle-curvature",
     square_droplet => "square-droplet",
     droplet_collision => "droplet-collision",
+    droplet_drift => "droplet-drift",
     gradient_linear => "gradient-linear",
     gradient_gaussian => "gradient-gaussian",
     gradient_surface_gaussian => "gradient-surface-gaussian",
