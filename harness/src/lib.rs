@@ -5,6 +5,7 @@
 //! runs cases in a thread pool, applies the gates of `gates.json` and writes the reports
 //! (see the contract in the workspace README).
 
+pub mod analytic;
 pub mod bench;
 pub mod case;
 pub mod cases;

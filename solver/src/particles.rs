@@ -71,6 +71,12 @@ pub struct Particles {
     /// conducts (three layers, as the paper's 300 K sides and bottom). Absent, or false: the
     /// wall is adiabatic.
     pub dirichlet: Option<Vec<bool>>,
+    /// For Dirichlet walls on a plane of symmetry: the id of the material particle whose
+    /// temperature the wall takes at every evaluation of the rates (`u32::MAX`: none). The
+    /// pair terms across the plane are then those of the mirrored material, and the plane is
+    /// adiabatic to the scheme's accuracy (exactly, for a field uniform along the plane's
+    /// normal on a lattice).
+    pub mirror: Option<Vec<u32>>,
 }
 
 /// Scratch arrays of [`Particles::permute_with`], one per element type.
@@ -138,6 +144,9 @@ impl Particles {
         if let Some(d) = &mut self.dirichlet {
             d.push(false);
         }
+        if let Some(m) = &mut self.mirror {
+            m.push(u32::MAX);
+        }
         i
     }
 
@@ -157,6 +166,18 @@ impl Particles {
                 *f = true;
             }
         }
+    }
+
+    /// Makes wall `wall` a mirror of material particle `partner` (indices): a Dirichlet wall
+    /// that takes the partner's temperature at every evaluation ([`Particles::mirror`]).
+    pub fn set_mirror(&mut self, wall: usize, partner: usize) {
+        assert!(
+            self.kind[wall] == Kind::Wall && self.kind[partner].is_material(),
+            "a mirror is a wall that copies a material particle"
+        );
+        let n = self.pos.len();
+        self.dirichlet.get_or_insert_with(|| vec![false; n])[wall] = true;
+        self.mirror.get_or_insert_with(|| vec![u32::MAX; n])[wall] = self.id[partner];
     }
 
     /// Whether particle `i` is a Dirichlet wall.
@@ -200,6 +221,9 @@ impl Particles {
         if let Some(d) = &mut self.dirichlet {
             apply(d, order, &mut b.flag);
         }
+        if let Some(m) = &mut self.mirror {
+            apply(m, order, &mut b.id);
+        }
     }
 
     /// Bytes of heap memory the arrays hold.
@@ -214,6 +238,7 @@ impl Particles {
                 .map(|f| f.as_ref().map_or(0, |t| t.capacity() * 8))
                 .sum::<usize>()
             + self.dirichlet.as_ref().map_or(0, |d| d.capacity())
+            + self.mirror.as_ref().map_or(0, |m| 4 * m.capacity())
     }
 
     /// The index of each id: `index_of_id()[id] = current index`.

@@ -143,6 +143,10 @@ pub struct Simulation {
     heat: Option<HeatState>,
     /// The heat records when only a temperature-dependent viscosity reads them.
     viscosity_points: Vec<thermal::HeatPoint>,
+    /// The mirror walls: (index of the wall, id of the particle it copies).
+    mirrors: Vec<(u32, u32)>,
+    /// The index of every id (rebuilt with the list of fixed particles).
+    index_of_id: Vec<u32>,
     last: Option<StepInfo>,
 }
 
@@ -203,6 +207,8 @@ impl Simulation {
             },
             heat,
             viscosity_points: Vec::new(),
+            mirrors: Vec::new(),
+            index_of_id: Vec::with_capacity(n),
             last: None,
             physics,
         };
@@ -532,7 +538,36 @@ impl Simulation {
             h.dirichlet
                 .extend((0..p.len() as u32).filter(|&i| p.is_dirichlet(i as usize)));
         }
+        if let Some(m) = &p.mirror {
+            self.mirrors.clear();
+            self.mirrors.extend(
+                m.iter()
+                    .enumerate()
+                    .filter(|(_, id)| **id != u32::MAX)
+                    .map(|(i, id)| (i as u32, *id)),
+            );
+            self.index_of_id.clear();
+            self.index_of_id.resize(p.len(), u32::MAX);
+            for (i, id) in p.id.iter().enumerate() {
+                self.index_of_id[*id as usize] = i as u32;
+            }
+        }
         self.kinds_changed = false;
+    }
+
+    /// Mirror walls take their partner's temperature (a plane of symmetry).
+    fn update_mirrors(&mut self) {
+        if self.mirrors.is_empty() {
+            return;
+        }
+        let t = self
+            .particles
+            .temperature
+            .as_mut()
+            .expect("mirror walls copy a temperature");
+        for &(w, id) in &self.mirrors {
+            t[w as usize] = t[self.index_of_id[id as usize] as usize];
+        }
     }
 
     /// After `particles_mut`: the enthalpy from the temperature, the kinds from the
@@ -576,6 +611,7 @@ impl Simulation {
             self.list_fixed();
         }
         self.extrapolate_fixed();
+        self.update_mirrors();
         self.pack_records();
         self.pair_pass();
         self.surface_forces();
@@ -1070,6 +1106,26 @@ fn validate(particles: &Particles, physics: &Physics) -> Result<(), SimulationEr
                 "losses: ambient temperature {} K must be positive",
                 l.ambient_temperature
             ));
+        }
+    }
+    if let Some(m) = &particles.mirror {
+        if m.len() != particles.len() {
+            return bad("the mirror ids must have one entry per particle".into());
+        }
+        let index = particles.index_of_id();
+        for (i, &id) in m.iter().enumerate() {
+            if id == u32::MAX {
+                continue;
+            }
+            let partner = index.get(id as usize).filter(|j| **j != usize::MAX);
+            let ok = particles.is_dirichlet(i)
+                && partner.is_some_and(|&j| particles.kind[j].is_material());
+            if !ok {
+                return bad(format!(
+                    "particle {i} mirrors id {id}: a mirror must be a Dirichlet wall and copy a \
+                     fluid or solid particle"
+                ));
+            }
         }
     }
     if let Some(d) = &particles.dirichlet {

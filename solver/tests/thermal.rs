@@ -371,3 +371,92 @@ fn a_uniform_temperature_gives_the_constant_viscosity() {
         assert!((ra.acc - rb.acc).norm() <= 1e-13 * scale);
     }
 }
+
+/// A strip of `nx` columns and `ny` rows of material under a uniform flux, at rest, with
+/// `mirror` walls: three columns of walls on each side copying the columns they mirror.
+fn heated_strip(nx: usize, ny: usize, mirror: bool) -> Simulation {
+    let (w, d) = (nx as f64 * DX, ny as f64 * DX);
+    let mut p = Particles::new();
+    for x in lattice_block(Vec2::new(0.0, -d), Vec2::new(w, 0.0), DX) {
+        p.push(Kind::Fluid, x, Vec2::zeros(), RHO, RHO * DX * DX);
+    }
+    p.enable_temperature(300.0);
+    if mirror {
+        let n = p.len();
+        for side in [-1.0, 1.0] {
+            for i in 0..n {
+                let x = p.pos[i];
+                // Columns within three spacings of the side, mirrored across it.
+                let (edge, dist) = if side < 0.0 { (0.0, x.x) } else { (w, w - x.x) };
+                if dist < 3.0 * DX {
+                    let image = Vec2::new(edge + side * dist, x.y);
+                    let wall = p.push(Kind::Wall, image, Vec2::zeros(), RHO, RHO * DX * DX);
+                    p.temperature.as_mut().unwrap()[wall] = 300.0;
+                    p.set_mirror(wall, i);
+                }
+            }
+        }
+    }
+    let mut ph = Physics::new(DX, RHO, 0.01);
+    ph.conduction = Some(Conduction::constant(20.0, CP));
+    ph.laser = Some(Laser {
+        beam: Beam::Uniform {
+            intensity: 2e8,
+            start: 0.0,
+            end: 1.0,
+        },
+        absorptivity: 1.0,
+        grid: AbsorptionGrid::covering(0.0, w, DX),
+    });
+    Simulation::new(p, ph).unwrap()
+}
+
+/// (y, T) of the column nearest x, by depth.
+fn column(sim: &Simulation, x: f64) -> Vec<(f64, f64)> {
+    let p = sim.particles();
+    let t = p.temperature.as_ref().unwrap();
+    let mut out: Vec<(f64, f64)> = (0..p.len())
+        .filter(|&i| p.kind[i].is_material() && (p.pos[i].x - x).abs() < 0.5 * DX)
+        .map(|i| (p.pos[i].y, t[i]))
+        .collect();
+    out.sort_by(|a, b| b.0.total_cmp(&a.0));
+    out
+}
+
+#[test]
+fn mirror_walls_make_a_narrow_strip_behave_as_an_infinite_slab() {
+    let (ny, steps) = (30, 150);
+    let mut narrow = heated_strip(4, ny, true);
+    // Wide enough that its free edges' lag does not reach the centre (the diffusion length
+    // after the run is 6.5 dx; the centre is 100 dx from the edges).
+    let mut wide = heated_strip(200, ny, false);
+    for _ in 0..steps {
+        narrow.step().unwrap();
+        wide.step().unwrap();
+    }
+    assert_eq!(narrow.time(), wide.time());
+    let centre = column(&wide, 100.5 * DX);
+    // Every column of the mirrored strip is the wide slab's centre column, to round-off.
+    for c in 0..4 {
+        let col = column(&narrow, (c as f64 + 0.5) * DX);
+        assert_eq!(col.len(), centre.len());
+        for ((y, t), (yc, tc)) in col.iter().zip(&centre) {
+            assert_eq!(y, yc);
+            assert!(
+                (t - tc).abs() < 1e-10 * (tc - 300.0).abs().max(1e-3),
+                "column {c} at {y}: {t} vs {tc}"
+            );
+        }
+    }
+    // The free edges of the unmirrored slab lag (the truncated support): the mirrors matter.
+    let edge = column(&wide, 0.5 * DX);
+    assert!((edge[0].1 - centre[0].1).abs() > 1e-3 * (centre[0].1 - 300.0));
+    // The planes of symmetry take no net heat, and the audit closes.
+    let b = narrow.energy_balance().unwrap();
+    assert!(
+        b.audit.dirichlet.abs() < 1e-10 * b.audit.laser,
+        "{:?}",
+        b.audit
+    );
+    assert!(b.error() < 1e-10);
+}
