@@ -121,4 +121,53 @@ mod tests {
         b.diffusivity_max = Some(1.0);
         assert_eq!(time_step(&p, &b).1, DtLimit::Thermal);
     }
+
+    #[test]
+    fn each_limit_has_the_value_of_eq_48() {
+        // Each limit alone against its closed form (Eq. 48 with the paper's factors), at
+        // parameters where it governs.
+        let mut p = Physics::new(1e-4, 4000.0, 50.0);
+        let h = p.h();
+        let rho = 3900.0;
+        let only = |sigma: Option<f64>, mu: Option<f64>, a: Option<f64>| StepBounds {
+            rho_min: rho,
+            sigma_max: sigma,
+            mu_max: mu,
+            diffusivity_max: a,
+        };
+        let close = |got: f64, want: f64| (got / want - 1.0).abs() < 1e-12;
+        let (dt, which) = time_step(&p, &only(None, None, None));
+        assert_eq!(which, DtLimit::Acoustic);
+        assert!(close(dt, 0.25 * h / 50.0));
+        p.c0 = 1e-3;
+        let sigma = 1.5;
+        let (dt, which) = time_step(&p, &only(Some(sigma), None, None));
+        assert_eq!(which, DtLimit::Capillary);
+        assert!(close(
+            dt,
+            0.25 * (rho * h * h * h / (2.0 * PI * sigma)).sqrt()
+        ));
+        let mu = 50.0;
+        let (dt, which) = time_step(&p, &only(None, Some(mu), None));
+        assert_eq!(which, DtLimit::Viscous);
+        assert!(close(dt, 0.125 * rho * h * h / mu));
+        let a = 1.0;
+        let (dt, which) = time_step(&p, &only(None, None, Some(a)));
+        assert_eq!(which, DtLimit::Thermal);
+        assert!(close(dt, 0.125 * h * h / a));
+        // A term that is off, or zero, sets no limit.
+        let (dt, which) = time_step(&p, &only(Some(0.0), Some(0.0), Some(0.0)));
+        assert_eq!(which, DtLimit::Acoustic);
+        assert!(close(dt, 0.25 * h / 1e-3));
+    }
+
+    #[test]
+    fn limit_names_are_the_report_spellings() {
+        // The names the reports and params.json write (the kebab-case serde spelling).
+        let names: Vec<&str> = DtLimit::ALL.iter().map(|l| l.name()).collect();
+        assert_eq!(
+            names,
+            ["acoustic", "capillary", "viscous", "thermal", "end-time"]
+        );
+    }
 }

@@ -449,6 +449,14 @@ fn walls_take_the_hydrostatic_pressure_at_their_depth() {
     }
     // The bound is tight enough to mean something: 0.2 % of the shallowest wall's pressure.
     assert!(bound < 2e-3 * RHO0 * g * height);
+    // The third layer has no fluid within its support: p = 0, rho = rho0.
+    let deepest: Vec<usize> = (0..sp.len())
+        .filter(|&i| sp.kind[i] == Kind::Wall && sp.pos[i].y < -2.0 * dx)
+        .collect();
+    assert_eq!(deepest.len(), 16);
+    for w in deepest {
+        assert_eq!((sp.pressure[w], sp.rho[w]), (0.0, RHO0));
+    }
 }
 
 /// Adami's no-slip ghost velocity 2 u_w - (Shepard mean of the fluid velocity): -U under a fluid
@@ -508,6 +516,12 @@ fn walls_are_no_slip_for_viscosity_and_impermeable_for_continuity() {
     for (k, &w) in walls.iter().enumerate() {
         if middle_walls(&sim, dx).contains(&(w as usize)) {
             assert!((state[k].ghost_vel - Vec2::new(-u, 0.0)).norm() < 1e-12);
+        }
+    }
+    for (k, &w) in walls.iter().enumerate() {
+        if sim.particles().pos[w as usize].y < -2.0 * dx {
+            // No fluid within the support: the wall's own velocity.
+            assert_eq!(state[k].ghost_vel, Vec2::zeros());
         }
     }
     let layer = first_layer(&sim);
@@ -932,4 +946,31 @@ fn recoil_pushes_a_hot_disc_into_the_material_at_p_r_delta() {
         }
     }
     assert!(pushed > 80);
+}
+
+/// Eq. (4)'s body force b_i / rho_i, when the caller gives one, adds to du/dt as itself: a
+/// uniform block at rest with a per-particle body acceleration gets exactly that inside.
+#[test]
+fn a_body_acceleration_adds_to_the_momentum_rate() {
+    use meltsph::fluid::{FluidTerms, fluid_rates, pack};
+    let (n, dx) = (12, 1e-3);
+    let sim = Simulation::new(block(n, dx), Physics::new(dx, RHO0, C0)).unwrap();
+    let p = sim.particles();
+    let kernel = CubicSpline::new(sim.kernel().h());
+    let terms = FluidTerms::new(sim.physics(), kernel.w(dx));
+    let mut points = Vec::new();
+    pack(p, &mut points);
+    let body: Vec<Vec2> = p.pos.iter().map(|x| Vec2::new(1e3 * x.y, -2.0)).collect();
+    let mut out = vec![Rates::default(); p.len()];
+    fluid_rates(
+        &kernel,
+        &terms,
+        &points,
+        sim.neighbours(),
+        Some(&body),
+        &mut out,
+    );
+    for i in interior(&sim, n as f64 * dx) {
+        assert!((out[i].acc - body[i]).norm() < 1e-12, "{:?}", out[i].acc);
+    }
 }

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Mutation testing of the solver's physics modules with cargo-mutants (issue 17): plants each
+# mutant of the physics modules (.cargo/mutants.toml has the settings), runs the solver's own fast tests (its unit
+# and integration tests, `-p meltsph --tests --profile fast`) against it, and writes
+# reports/mutation/summary.csv (file,mutants,caught,missed,unviable,timeout), missed.csv (every
+# missed mutant, with the explanation recorded in explanations.csv when it is equivalent) and
+# README.md (the commit, the command, the totals). Not run in CI: about 40 s per mutant on two
+# cores, some 1300 mutants.
+#
+#   reports/mutation/run.sh                      # every physics module
+#   reports/mutation/run.sh solver/src/fluid.rs  # some files (each -f glob of cargo-mutants)
+#   reports/mutation/run.sh --summarise DIR...   # only rewrite the summary from earlier runs
+#
+# Environment: MUTANTS_OUT (default target/mutation/run) is where cargo-mutants writes its
+# mutants.out/; MUTANTS_JOBS (default 1) the number of parallel builds. Needs cargo and python3.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+version=27.1.0
+here=reports/mutation
+
+if [[ "${1:-}" == "--summarise" ]]; then
+    shift
+    exec python3 "$here/summarise.py" "$@"
+fi
+
+if ! cargo mutants --version 2>/dev/null | grep -qx "cargo-mutants $version"; then
+    echo "== installing cargo-mutants $version"
+    cargo install --locked cargo-mutants --version "$version"
+fi
+command -v python3 >/dev/null || { echo "python3 is needed for the summary" >&2; exit 2; }
+
+out="${MUTANTS_OUT:-target/mutation/run}"
+mkdir -p "$out"
+# The physics modules (issue 17); arguments replace the list.
+physics=(solver/src/fluid.rs solver/src/boundary.rs solver/src/integrate.rs solver/src/thermal.rs
+    'solver/src/surface/*.rs')
+(( $# > 0 )) && physics=("$@")
+files=()
+for f in "${physics[@]}"; do files+=(--file "$f"); done
+git rev-parse HEAD > "$out/commit"
+if ! git diff --quiet HEAD -- solver; then echo "dirty" >> "$out/commit"; fi
+echo "== cargo mutants (output in $out/mutants.out)"
+# cargo-mutants exits 2 when a mutant was missed and 3 when one timed out: the summary says so.
+status=0
+nice -n 10 cargo mutants --jobs "${MUTANTS_JOBS:-1}" --output "$out" \
+    --no-shuffle "${files[@]}" || status=$?
+if (( status != 0 && status != 2 && status != 3 )); then
+    echo "cargo mutants failed (exit $status)" >&2
+    exit "$status"
+fi
+python3 "$here/summarise.py" "$out"
