@@ -974,3 +974,144 @@ fn a_body_acceleration_adds_to_the_momentum_rate() {
         assert!((out[i].acc - body[i]).norm() < 1e-12, "{:?}", out[i].acc);
     }
 }
+
+/// Eq. (26) particle by particle, through the whole step's rates: F_i / rho_i =
+/// sigma(T_i) kappa_i delta_i n_i / rho_i with the scheme's curvature and normal and the delta
+/// of the model, as the surface state records them; for the surface-layer delta the curvature
+/// is that of the liquid's boundary half a particle size outside the centres,
+/// kappa / (1 + kappa sqrt(V_i) / 2) (`tension` module doc). With sigma(T) = sigma_0 +
+/// dsigma/dT (T - T_ref) the force scales with sigma at the particle's temperature. To
+/// round-off.
+#[test]
+fn tension_is_sigma_kappa_delta_n_at_every_particle() {
+    use meltsph::surface::{SurfaceDelta, Tension};
+    let dx = 1e-4;
+    let radius = 20.0 * dx;
+    let sigma0 = 0.07;
+    let cases = [
+        (CurvatureScheme::GeometricFit, SurfaceDelta::Band, None),
+        (CurvatureScheme::Kgc, SurfaceDelta::Eq25, Some(1900.0)),
+        (
+            CurvatureScheme::GeometricFit,
+            SurfaceDelta::SurfaceLayer,
+            Some(2100.0),
+        ),
+    ];
+    for (scheme, delta, t) in cases {
+        let mut surface = SurfacePhysics::tension(sigma0, scheme);
+        let mut tension = Tension::new(scheme);
+        tension.delta = delta;
+        surface.tension = Some(tension);
+        surface.sigma = SigmaModel {
+            sigma: sigma0,
+            dsigma_dt: -2e-4,
+            t_ref: 2000.0,
+        };
+        let sigma = surface.sigma.at(t);
+        assert_eq!(sigma, sigma0 - 2e-4 * (t.unwrap_or(2000.0) - 2000.0));
+        let (sim, rates, _) = disc(dx, radius, true, surface, t);
+        let p = sim.particles();
+        let state = sim.surface().unwrap();
+        let mut forced = 0;
+        for i in 0..p.len() {
+            let c = state.curvature[i];
+            let kappa = if delta == SurfaceDelta::SurfaceLayer {
+                c.kappa / (1.0 + c.kappa * 0.5 * dx)
+            } else {
+                c.kappa
+            };
+            let expected = c.normal * (sigma * kappa * state.delta[i] / p.rho[i]);
+            forced += usize::from(expected != Vec2::zeros());
+            assert!(
+                (rates[i].acc - expected).norm() <= 1e-12 * expected.norm(),
+                "{} {delta:?}: {:?} against {expected:?}",
+                scheme.name(),
+                rates[i].acc
+            );
+        }
+        assert!(forced > 100, "{} {delta:?}: {forced}", scheme.name());
+    }
+}
+
+/// Which terms need the surface set and the temperature: the geometric schemes and a delta
+/// other than Eq. (25) detect the surface; the Marangoni force and the recoil read T.
+#[test]
+fn surface_physics_says_what_it_needs() {
+    use meltsph::surface::{SurfaceDelta, Tension};
+    for scheme in CurvatureScheme::ALL {
+        let s = SurfacePhysics::tension(0.07, scheme);
+        assert_eq!(
+            s.needs_detection(),
+            scheme.needs_detection(),
+            "{}",
+            scheme.name()
+        );
+        assert!(!s.needs_temperature());
+        let expected = if scheme == CurvatureScheme::GeometricFit {
+            SurfaceDelta::Band
+        } else {
+            SurfaceDelta::Eq25
+        };
+        assert_eq!(Tension::default_delta(scheme), expected);
+    }
+    let mut s = SurfacePhysics::tension(0.07, CurvatureScheme::Plain);
+    s.tension.as_mut().unwrap().delta = SurfaceDelta::SurfaceLayer;
+    assert!(s.needs_detection());
+    s.tension = None;
+    assert!(!s.needs_detection());
+    for scheme in GradientScheme::ALL {
+        s.marangoni = Some(Marangoni::new(scheme));
+        assert_eq!(s.needs_detection(), scheme.needs_detection());
+        assert!(s.needs_temperature());
+    }
+    s.marangoni = None;
+    s.recoil = Some(Recoil::new(9.83e6, 0.0479, 3533.0));
+    assert!(s.needs_temperature() && !s.needs_detection());
+}
+
+/// Eq. (27) with surface tension on: the surface particles project with the tension scheme's
+/// normal, the layers below (where `geometric` gives none) with the Eq. (8) normal, so that on
+/// a flat surface with T = T0 + G_t x + G_n y no particle keeps a normal component (kgc is
+/// exact for a linear T), and each gets dsigma/dT G_t delta_f / rho. To round-off.
+#[test]
+fn marangoni_projects_with_the_eq8_normal_where_the_tension_scheme_has_none() {
+    let dx = 1e-5;
+    let (gt, gn) = (2.0e6, -5.0e6);
+    let dsigma_dt = -0.3e-3;
+    let mut surface = SurfacePhysics::tension(0.0, CurvatureScheme::Geometric);
+    surface.sigma = SigmaModel {
+        sigma: 0.0,
+        dsigma_dt,
+        t_ref: 1900.0,
+    };
+    surface.marangoni = Some(Marangoni::new(GradientScheme::Kgc));
+    let (sim, rates) = hot_slab(dx, surface, |x| 2000.0 + gt * x.x + gn * x.y);
+    let p = sim.particles();
+    let state = sim.surface().unwrap();
+    let mut below = 0;
+    for i in 0..p.len() {
+        let x = p.pos[i];
+        // The two layers whose support reaches past the surface (the third sees a full
+        // support: grad c and delta_f vanish to round-off there).
+        if x.y > -2.0 * dx && x.x > 4.0 * dx && x.x < 36.0 * dx {
+            let exact = dsigma_dt * gt * state.moments[i].delta() / RHO0;
+            assert!(
+                (rates[i].acc.x / exact - 1.0).abs() < 1e-9,
+                "{:?}",
+                rates[i].acc
+            );
+            assert!(
+                rates[i].acc.y.abs() < 1e-9 * exact.abs(),
+                "{:?}",
+                rates[i].acc
+            );
+            if state.curvature[i].normal == Vec2::zeros() {
+                below += 1;
+            }
+        }
+    }
+    assert_eq!(
+        below, 32,
+        "the layer under the surface has no geometric normal"
+    );
+}

@@ -217,4 +217,16 @@ mod tests {
         p.enable_temperature(300.0);
         assert!(crate::Simulation::new(p, physics).is_ok());
     }
+
+    #[test]
+    fn the_tension_normal_is_used_where_it_exists() {
+        let n8 = Vec2::new(0.0, -1.0);
+        let c = Curvature {
+            kappa: 0.5,
+            normal: Vec2::new(0.6, -0.8),
+        };
+        assert_eq!(force_normal(Some(&c), n8), c.normal);
+        assert_eq!(force_normal(Some(&Curvature::default()), n8), n8);
+        assert_eq!(force_normal(None, n8), n8);
+    }
 }
