@@ -151,3 +151,121 @@ pub fn moments_of_points<K: SphKernel>(
             *o = m;
         });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::lattice_block;
+    use crate::kernel::CubicSpline;
+    use crate::neighbours::CellList;
+    use crate::particles::Kind;
+
+    #[test]
+    fn one_neighbour_adds_its_gradient_shepard_weight_and_moment() {
+        let (vol_i, vol_j, w0) = (2.0, 3.0, 0.5);
+        let mut m = Moments::self_term(vol_i, w0);
+        assert_eq!(m.gamma, 1.0);
+        assert_eq!((m.a, m.grad_c), (Mat2::zeros(), Vec2::zeros()));
+        let rij = Vec2::new(1.0, -2.0);
+        let (w, f) = (0.25, -0.5);
+        m.add_neighbour(rij, w, f, vol_j);
+        // grad c = V_j F r_ij; Gamma += V_j W; A = -V_j F r_ij r_ij^T.
+        assert_eq!(m.grad_c, Vec2::new(-1.5, 3.0));
+        assert_eq!(m.gamma, 1.75);
+        assert_eq!(m.a, Mat2::new(1.5, -3.0, -3.0, 6.0));
+        assert_eq!(m.div_r(), 7.5);
+    }
+
+    #[test]
+    fn eigenvalue_inverse_normal_and_delta_in_closed_form() {
+        let mut m = Moments {
+            a: Mat2::new(2.0, 0.5, 0.3, 1.0),
+            grad_c: Vec2::new(3.0, 4.0),
+            gamma: 1.0,
+        };
+        // The symmetric part [[2, 0.4], [0.4, 1]]: lambda = 1.5 -+ sqrt(0.25 + 0.16).
+        assert!((m.lambda_min() - (1.5 - 0.41_f64.sqrt())).abs() < 1e-15);
+        m.a = Mat2::new(1.0, 0.0, 0.0, 0.3);
+        assert!((m.lambda_min() - 0.3).abs() < 1e-15);
+        m.a = Mat2::new(0.3, 0.0, 0.0, 1.0);
+        assert!((m.lambda_min() - 0.3).abs() < 1e-15);
+        // L = (sym A)^-1 when well conditioned.
+        m.a = Mat2::new(2.0, 0.5, 0.3, 1.0);
+        let s = Mat2::new(2.0, 0.4, 0.4, 1.0);
+        assert!((m.correction_matrix() * s - Mat2::identity()).norm() < 1e-15);
+        // The safeguard: a diagonal term at 0.25 (not above), or det A at most 0.01.
+        m.a = Mat2::new(0.25, 0.0, 0.0, 1.0);
+        assert_eq!(m.correction_matrix(), Mat2::identity());
+        m.a = Mat2::new(1.0, 0.0, 0.0, 0.25);
+        assert_eq!(m.correction_matrix(), Mat2::identity());
+        m.a = Mat2::new(0.3, 0.29, 0.29, 0.3);
+        assert_eq!(m.correction_matrix(), Mat2::identity());
+        m.a = Mat2::new(0.3, 0.0, 0.0, 0.3);
+        assert!((m.correction_matrix() - Mat2::identity() / 0.3).norm() < 1e-14);
+        // Eq. (8): |grad c| = 5; no normal at or below the cut-off.
+        assert_eq!(m.normal(4.9), Vec2::new(0.6, 0.8));
+        assert_eq!(m.normal(5.0), Vec2::zeros());
+        // Eq. (25): 2 max(1, 0.5 / Gamma) |grad c|.
+        assert_eq!(m.delta(), 10.0);
+        m.gamma = 0.5;
+        assert_eq!(m.delta(), 10.0);
+        m.gamma = 0.25;
+        assert_eq!(m.delta(), 20.0);
+        m.gamma = 0.0;
+        assert_eq!(m.delta(), 10.0);
+    }
+
+    #[test]
+    fn lattice_interior_has_the_full_support_moments_and_walls_none() {
+        let dx = 1e-3;
+        let mut p = Particles::new();
+        for x in lattice_block(Vec2::zeros(), Vec2::new(12.0 * dx, 12.0 * dx), dx) {
+            let kind = if x.y < dx { Kind::Wall } else { Kind::Fluid };
+            p.push(kind, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
+        }
+        // A coincident copy of one interior particle is left out of the other's sums.
+        let twin = 6 * 12 + 6;
+        p.push(
+            Kind::Fluid,
+            p.pos[twin],
+            Vec2::zeros(),
+            1000.0,
+            1000.0 * dx * dx,
+        );
+        let k = CubicSpline::new(1.5 * dx);
+        let mut list = NeighbourList::default();
+        CellList::new().build(&p.pos, k.support(), &mut list);
+        let mut m = Vec::new();
+        moments(&k, &p, &list, &mut m);
+        for i in 0..12 * 12 {
+            let x = p.pos[i];
+            if p.kind[i] == Kind::Wall {
+                assert_eq!(m[i], Moments::default());
+                continue;
+            }
+            let inside = [x.x, x.y].iter().all(|c| *c > 3.0 * dx && *c < 9.0 * dx);
+            if inside && i != twin && (x - p.pos[twin]).norm() > k.support() {
+                // The lattice sums of a cubic spline at h = 1.5 dx: 1 and I to 1 %.
+                assert!((m[i].gamma - 1.0).abs() < 0.01, "{}", m[i].gamma);
+                assert!((m[i].a - Mat2::identity()).norm() < 0.01);
+                assert!(m[i].grad_c.norm() < 1e-9 / dx);
+            }
+        }
+        // The twin and its copy: each other's W(0) V left out, the rest the same.
+        let copy = p.len() - 1;
+        assert_eq!(m[twin].gamma, m[copy].gamma);
+        let mut single = p.clone();
+        single.pos.pop();
+        single.vel.pop();
+        single.rho.pop();
+        single.pressure.pop();
+        single.mass.pop();
+        single.kind.pop();
+        single.id.pop();
+        CellList::new().build(&single.pos, k.support(), &mut list);
+        let mut alone = Vec::new();
+        moments(&k, &single, &list, &mut alone);
+        assert_eq!(m[twin].gamma, alone[twin].gamma);
+        assert_eq!(m[twin].a, alone[twin].a);
+    }
+}

@@ -94,3 +94,89 @@ pub fn sides(
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbours::CellList;
+
+    /// A row of surface particles at x = -3..3 (spacing 1) on y = 0, an inner particle below i.
+    fn row() -> (Vec<Vec2>, Vec<SurfaceClass>, NeighbourList) {
+        let mut pos: Vec<Vec2> = (-3..=3).map(|k| Vec2::new(k as f64, 0.0)).collect();
+        let mut class = vec![SurfaceClass::Surface; pos.len()];
+        pos.push(Vec2::new(0.0, -1.0));
+        class.push(SurfaceClass::Inner);
+        let mut list = NeighbourList::default();
+        CellList::new().build(&pos, 3.5, &mut list);
+        (pos, class, list)
+    }
+
+    #[test]
+    fn the_tangent_is_the_normal_turned_by_plus_90_degrees() {
+        assert_eq!(tangent(Vec2::new(0.0, -1.0)), Vec2::new(1.0, 0.0));
+        assert_eq!(tangent(Vec2::new(0.6, 0.8)), Vec2::new(-0.8, 0.6));
+    }
+
+    #[test]
+    fn eq22_splits_the_surface_neighbours_by_the_tangent_within_the_radius() {
+        let (pos, class, list) = row();
+        let i = 3; // at the origin
+        let n = Vec2::new(0.0, -1.0); // inward: the liquid is below
+        // Radius 2.5: x = +1, +2 on the tangent's side (F1), x = -1, -2 on the other; the inner
+        // particle below and the surface particles at |x| = 3 are left out.
+        let s = sides(i, &pos, &list, &class, n, 2.5);
+        assert_eq!((s.n1, s.n2), (2, 2));
+        assert_eq!(s.p1, Vec2::new(1.5, 0.0));
+        assert_eq!(s.p2, Vec2::new(-1.5, 0.0));
+        assert!(s.complete());
+        // A neighbour exactly at the radius is outside it.
+        let s = sides(i, &pos, &list, &class, n, 2.0);
+        assert_eq!((s.n1, s.n2), (1, 1));
+        assert_eq!((s.p1, s.p2), (Vec2::new(1.0, 0.0), Vec2::new(-1.0, 0.0)));
+        // The opposite normal swaps the sides.
+        let s = sides(i, &pos, &list, &class, -n, 2.5);
+        assert_eq!((s.p1, s.p2), (Vec2::new(-1.5, 0.0), Vec2::new(1.5, 0.0)));
+        // At the end of the row one side is empty; without a normal both are.
+        let s = sides(0, &pos, &list, &class, n, 2.5);
+        assert_eq!((s.n1, s.n2), (2, 0));
+        assert_eq!(s.p1, Vec2::new(-1.5, 0.0));
+        assert!(!s.complete());
+        let s = sides(6, &pos, &list, &class, n, 2.5);
+        assert_eq!((s.n1, s.n2), (0, 2));
+        assert!(!s.complete());
+        assert_eq!(
+            sides(i, &pos, &list, &class, Vec2::zeros(), 2.5),
+            Sides::default()
+        );
+        assert!(!Sides::default().complete());
+    }
+
+    #[test]
+    fn for_each_side_visits_each_surface_neighbour_once() {
+        let (pos, class, list) = row();
+        let mut seen = Vec::new();
+        for_each_side(
+            3,
+            &pos,
+            &list,
+            &class,
+            Vec2::new(0.0, -1.0),
+            3.5,
+            |j, first| {
+                seen.push((j, first));
+            },
+        );
+        seen.sort_unstable();
+        assert_eq!(
+            seen,
+            [
+                (0, false),
+                (1, false),
+                (2, false),
+                (4, true),
+                (5, true),
+                (6, true)
+            ]
+        );
+    }
+}
