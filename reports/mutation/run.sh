@@ -1,18 +1,20 @@
 #!/usr/bin/env bash
 # Mutation testing of the solver's physics modules with cargo-mutants (issue 17): plants each
-# mutant of the physics modules (.cargo/mutants.toml has the settings), runs the solver's own fast tests (its unit
+# mutant of the physics modules (settings in .cargo/mutants.toml), runs the solver's own tests (its unit
 # and integration tests, `-p meltsph --tests --profile fast`) against it, and writes
 # reports/mutation/summary.csv (file,mutants,caught,missed,unviable,timeout), missed.csv (every
-# missed mutant, with the explanation recorded in explanations.csv when it is equivalent) and
-# README.md (the commit, the command, the totals). Not run in CI: about 40 s per mutant on two
-# cores, some 1300 mutants.
+# missed mutant, with the reason recorded in equivalent.csv when it is equivalent) and
+# README.md (the commit, the command, the totals). Not run in CI: one to two minutes per mutant on
+# two shared cores (a rebuild of the solver and its tests), some 1300 mutants: a day.
 #
 #   reports/mutation/run.sh                      # every physics module
 #   reports/mutation/run.sh solver/src/fluid.rs  # some files (each -f glob of cargo-mutants)
 #   reports/mutation/run.sh --summarise DIR...   # only rewrite the summary from earlier runs
 #
 # Environment: MUTANTS_OUT (default target/mutation/run) is where cargo-mutants writes its
-# mutants.out/; MUTANTS_JOBS (default 1) the number of parallel builds. Needs cargo and python3.
+# mutants.out/; MUTANTS_JOBS (default 1) the number of parallel builds; MUTANTS_SHARD=k/n tests
+# only every n-th mutant from the k-th (round-robin: a sample spread over every file, for a
+# first look when the whole run does not fit). Needs cargo and python3.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 version=27.1.0
@@ -31,14 +33,18 @@ command -v python3 >/dev/null || { echo "python3 is needed for the summary" >&2;
 
 out="${MUTANTS_OUT:-target/mutation/run}"
 mkdir -p "$out"
+git rev-parse HEAD > "$out/commit"
+if ! git diff --quiet HEAD -- solver; then echo "dirty" >> "$out/commit"; fi
 # The physics modules (issue 17); arguments replace the list.
 physics=(solver/src/fluid.rs solver/src/boundary.rs solver/src/integrate.rs solver/src/thermal.rs
     'solver/src/surface/*.rs')
 (( $# > 0 )) && physics=("$@")
 files=()
 for f in "${physics[@]}"; do files+=(--file "$f"); done
-git rev-parse HEAD > "$out/commit"
-if ! git diff --quiet HEAD -- solver; then echo "dirty" >> "$out/commit"; fi
+if [[ -n "${MUTANTS_SHARD:-}" ]]; then
+    files+=(--shard "$MUTANTS_SHARD" --sharding round-robin)
+    echo "sample: shard $MUTANTS_SHARD (round-robin)" >> "$out/commit"
+fi
 echo "== cargo mutants (output in $out/mutants.out)"
 # cargo-mutants exits 2 when a mutant was missed and 3 when one timed out: the summary says so.
 status=0
