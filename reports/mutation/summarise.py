@@ -8,9 +8,10 @@ Each DIR holds a cargo-mutants `mutants.out/outcomes.json` (the --output directo
 --iterate after new tests re-tests only what an earlier run did not catch). Writes, next to this
 script:
 - summary.csv: file,mutants,caught,missed,unviable,timeout (one row per mutated file, then total);
-- missed.csv: file,line,mutant,equivalent,reason: every missed mutant, with the reason from
-  equivalent.csv when it is explained there as equivalent (same behaviour, or a difference no
-  physics can observe);
+- missed.csv: file,line,mutant,equivalent,reason: every missed mutant (cargo-mutants' name,
+  FILE:LINE:COLUMN: what it does), with the reason from equivalent.csv (columns mutant,reason)
+  when it is explained there as equivalent (the same behaviour for every input the solver can
+  be given, or a difference no observable carries);
 - README.md: the commits, the cargo-mutants version, the command and the table with the caught
   fraction of the viable mutants per file.
 Standard library only.
@@ -52,9 +53,8 @@ def load(dirs):
             if status is None:
                 continue
             m = scenario["Mutant"]
-            line = m["span"]["start"]["line"]
-            key = f'{m["file"]}:{line}:{m["span"]["start"]["column"]}: {m["name"]}'
-            outcomes[key] = (m["file"], line, m["name"], status)
+            # The name is "FILE:LINE:COLUMN: what the mutant does", unique in a run.
+            outcomes[m["name"]] = (m["file"], m["span"]["start"]["line"], m["name"], status)
     return outcomes, commits, versions, times
 
 
@@ -99,8 +99,7 @@ def main(dirs):
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["file", "line", "mutant", "equivalent", "reason"])
         for file, line, name, _ in missed:
-            key = f"{file}:{line}: {name}"
-            reason = reasons.get(key, "")
+            reason = reasons.get(name, "")
             explained[file] += bool(reason)
             w.writerow([file, line, name, "yes" if reason else "no", reason])
 

@@ -1164,4 +1164,27 @@ mod tests {
             / (0..s.p.len()).map(delta).sum::<f64>();
         assert!((weighted * dx - 0.115).abs() < 5e-4, "{}", weighted * dx);
     }
+
+    #[test]
+    fn solve3_solves_a_symmetric_system_and_refuses_a_singular_one() {
+        let m = [[4.0, 1.0, 2.0], [1.0, 3.0, 0.5], [2.0, 0.5, 5.0]];
+        let x = [1.0, -2.0, 0.5];
+        let rhs: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| m[r][c] * x[c]).sum());
+        let s = solve3(&m, &rhs).unwrap();
+        for k in 0..3 {
+            assert!((s[k] - x[k]).abs() < 1e-14, "{s:?}");
+        }
+        // Rows 1 and 3 equal: singular.
+        let singular = [[1.0, 2.0, 3.0], [0.5, 4.0, 1.0], [1.0, 2.0, 3.0]];
+        assert!(solve3(&singular, &rhs).is_none());
+    }
+
+    #[test]
+    fn fit_weights_fall_smoothly_to_zero_at_the_stencil_edge() {
+        assert_eq!(fit_weight(0.0), 1.0);
+        assert_eq!(fit_weight(0.5), 0.25);
+        assert_eq!(fit_weight(0.75), 0.0625);
+        assert_eq!(fit_weight(1.0), 0.0);
+        assert_eq!(fit_weight(2.0), 0.0);
+    }
 }

@@ -586,4 +586,89 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn kernel_schemes_in_the_interior_are_the_first_moment_times_the_gradient() {
+        // Inside a block, T_j - T_i = (r_j - r_i) . G for a linear T, so the Eq. (28) sum is
+        // exactly A_i G (A_i of Eq. 15): `none` gives A_i G, `kernel-correction` A_i G / Gamma_i,
+        // `kgc` L_i A_i G = G; the surface-set schemes give nothing there. To round-off.
+        let dx = 1.0e-6;
+        let pts = lattice_block(Vec2::zeros(), Vec2::new(16.0 * dx, 16.0 * dx), dx);
+        let s = scene(&pts, dx);
+        let g = Vec2::new(-2.0e7, 5.0e6);
+        let t: Vec<f64> = s.p.pos.iter().map(|x| 3000.0 + g.dot(x)).collect();
+        let inside: Vec<usize> = (0..s.p.len())
+            .filter(|&i| {
+                let x = s.p.pos[i];
+                [x.x, x.y].iter().all(|c| *c > 3.0 * dx && *c < 13.0 * dx)
+            })
+            .collect();
+        assert_eq!(inside.len(), 100);
+        let close = |a: Vec2, b: Vec2| (a - b).norm() < 1e-9 * b.norm();
+        let none = gradient(&s, GradientScheme::None, &t);
+        let kc = gradient(&s, GradientScheme::KernelCorrection, &t);
+        let kgc = gradient(&s, GradientScheme::Kgc, &t);
+        for &i in &inside {
+            let m = &s.state.moments[i];
+            assert!(
+                close(none[i], m.a * g),
+                "{:?} against {:?}",
+                none[i],
+                m.a * g
+            );
+            assert!(close(kc[i], m.a * g / m.gamma));
+            assert!(close(kgc[i], g));
+        }
+        for scheme in [
+            GradientScheme::ModifiedKernelCorrection,
+            GradientScheme::Interpolation,
+            GradientScheme::InterpolationFit,
+        ] {
+            let out = gradient(&s, scheme, &t);
+            assert!(inside.iter().all(|&i| out[i] == Vec2::zeros()));
+        }
+    }
+
+    #[test]
+    fn side_differences_and_the_quadratic_fit_are_exact_for_a_parabola_along_the_surface() {
+        // T = T0 + b x + a x^2 along a flat top: the mean of each side (two particles at
+        // +-dx, +-2dx) gives the central difference of Eq. (33), exact for a parabola at
+        // equal side sizes, 2 a x + b; the quadratic fit is exact whatever its stencil. The
+        // side radius is 1.7 h = 2.55 dx, between lattice neighbours: at the default 2h = 3 dx
+        // the neighbours at exactly 3 dx fall inside or outside by round-off, one side then
+        // holds three particles and the difference is no longer central (3 % off here).
+        let dx = 1.0e-6;
+        let pts = lattice_block(Vec2::new(0.0, -12.0 * dx), Vec2::new(40.0 * dx, 0.0), dx);
+        let s = scene(&pts, dx);
+        let (a, b) = (4.0e12, -2.0e7);
+        let t: Vec<f64> =
+            s.p.pos
+                .iter()
+                .map(|x| 3000.0 + b * x.x + a * x.x * x.x)
+                .collect();
+        let rows = top_row(&s, 0.0, 5.0 * dx, 35.0 * dx, dx);
+        assert_eq!(rows.len(), 30);
+        let options = GradientOptions {
+            side_radius_h: 1.7,
+            ..GradientOptions::default()
+        };
+        for scheme in [
+            GradientScheme::Interpolation,
+            GradientScheme::InterpolationFit,
+        ] {
+            let mut g = Vec::new();
+            let input = s.state.inputs(&s.p, &s.list);
+            surface_gradient(&s.k, scheme, &options, &input, &t, &mut g);
+            for &i in &rows {
+                let exact = b + 2.0 * a * s.p.pos[i].x;
+                assert!(
+                    (g[i].x - exact).abs() < 1e-6 * b.abs() && g[i].y.abs() < 1e-6 * b.abs(),
+                    "{}: {:?} against {exact} at {:?}",
+                    scheme.name(),
+                    g[i],
+                    s.p.pos[i]
+                );
+            }
+        }
+    }
 }
