@@ -1115,3 +1115,25 @@ fn marangoni_projects_with_the_eq8_normal_where_the_tension_scheme_has_none() {
         "the layer under the surface has no geometric normal"
     );
 }
+
+/// Eq. (8) has no normal where |grad c| is round-off: inside a uniform block (full support) the
+/// colour gradient cancels to round-off (about 1e-16 / h), below the floor of 1e-8 / h, and no
+/// interior particle gets a normal, a curvature or a force. Checked at two spacings (the floor
+/// scales with 1 / h as the gradient does).
+#[test]
+fn no_normal_inside_a_uniform_block() {
+    for dx in [1e-6, 1e-3] {
+        let n = 14;
+        let mut ph = Physics::new(dx, RHO0, C0);
+        ph.surface = Some(SurfacePhysics::tension(0.07, CurvatureScheme::Plain));
+        let (sim, rates) = evaluate(block(n, dx), ph);
+        let state = sim.surface().unwrap();
+        let mut inside = 0;
+        for i in interior(&sim, n as f64 * dx) {
+            inside += 1;
+            assert_eq!(state.normal[i], Vec2::zeros(), "dx = {dx}");
+            assert_eq!(rates[i].acc, Vec2::zeros());
+        }
+        assert_eq!(inside, (n - 6) * (n - 6));
+    }
+}
