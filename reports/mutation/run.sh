@@ -41,6 +41,8 @@ physics=(solver/src/fluid.rs solver/src/boundary.rs solver/src/integrate.rs solv
 (( $# > 0 )) && physics=("$@")
 files=()
 for f in "${physics[@]}"; do files+=(--file "$f"); done
+# Every mutant of the files, sampled or not (the summary counts how many a sample left out).
+cargo mutants --list "${files[@]}" > "$out/list.txt"
 if [[ -n "${MUTANTS_SHARD:-}" ]]; then
     files+=(--shard "$MUTANTS_SHARD" --sharding round-robin)
     echo "sample: shard $MUTANTS_SHARD (round-robin)" >> "$out/commit"

@@ -34,6 +34,7 @@ STATUS = {
 
 def load(dirs):
     outcomes = OrderedDict()
+    listed = set()
     commits, versions, times = [], [], []
     for d in dirs:
         path = os.path.join(d, "mutants.out", "outcomes.json")
@@ -41,6 +42,12 @@ def load(dirs):
             data = json.load(f)
         versions.append(data.get("cargo_mutants_version", "?"))
         times.append((data.get("start_time"), data.get("end_time")))
+        list_file = os.path.join(d, "list.txt")
+        if os.path.exists(list_file):
+            with open(list_file) as f:
+                for line in f:
+                    if line.strip():
+                        listed.add(line.strip())
         commit_file = os.path.join(d, "commit")
         if os.path.exists(commit_file):
             with open(commit_file) as f:
@@ -55,7 +62,7 @@ def load(dirs):
             m = scenario["Mutant"]
             # The name is "FILE:LINE:COLUMN: what the mutant does", unique in a run.
             outcomes[m["name"]] = (m["file"], m["span"]["start"]["line"], m["name"], status)
-    return outcomes, commits, versions, times
+    return outcomes, listed, commits, versions, times
 
 
 def load_equivalent():
@@ -72,7 +79,11 @@ def main(dirs):
     if not dirs:
         print(__doc__, file=sys.stderr)
         return 2
-    outcomes, commits, versions, times = load(dirs)
+    outcomes, listed, commits, versions, times = load(dirs)
+    in_file = {}
+    for name in listed:
+        file = name.split(":", 1)[0]
+        in_file[file] = in_file.get(file, 0) + 1
     reasons = load_equivalent()
     per_file = OrderedDict()
     for file, _, _, status in sorted(outcomes.values()):
@@ -120,19 +131,22 @@ def main(dirs):
         "",
         "Caught counts a timeout (the tests did not pass). Viable = mutants - unviable (a mutant "
         "that does not compile). `missed.csv` lists every missed mutant; `equivalent.csv` gives "
-        "the reason for each one that is equivalent (no test can tell it from the original).",
+        "the reason for each one that is equivalent (no test can tell it from the original). "
+        "`mutants` counts the mutants the runs tested; `in file` every mutant cargo-mutants makes "
+        "of the file (more when a run was a sample, or did not finish).",
         "",
-        "| file | mutants | viable | caught | missed | of which equivalent | timeout "
+        "| file | in file | mutants | viable | caught | missed | of which equivalent | timeout "
         "| caught / viable | (caught + equivalent) / viable |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     rows = list(per_file.items()) + [("total", total)]
     for file, row in rows:
         viable = row["mutants"] - row["unviable"]
         caught = row["caught"] + row["timeout"]
         eq = sum(explained.values()) if file == "total" else explained[file]
+        listed_n = sum(in_file.values()) if file == "total" else in_file.get(file, "?")
         lines.append(
-            f"| {file} | {row['mutants']} | {viable} | {row['caught']} | {row['missed']} | {eq} "
+            f"| {file} | {listed_n} | {row['mutants']} | {viable} | {row['caught']} | {row['missed']} | {eq} "
             f"| {row['timeout']} | {pct(caught, viable)} | {pct(caught + eq, viable)} |"
         )
     lines.append("")
