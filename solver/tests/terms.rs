@@ -7,13 +7,16 @@
 //! is far below 50 %.
 //!
 //! Two kinds of comparison:
-//! - against the continuum value (e.g. du/dt = 2 a nu for u = a y^2), with a tolerance that is
-//!   the quadrature error of the kernel's moments on the lattice (stated in each test);
+//! - against the continuum value (e.g. du/dt = 2 a nu for u = a y^2, the Laplace jump of a
+//!   disc), with a tolerance from the discretisation (stated in each test);
 //! - against what the SPH sum gives exactly on a lattice interior, derived by a Taylor
 //!   expansion: for a field whose expansion ends at the order the sum sees, the lattice value
-//!   is a known multiple of the first-moment matrix A_i = -sum_j V_j F(r) r_ij r_ij^T of
-//!   Eq. (15) (the identity in the continuum), which `surface::moments` computes. These hold
-//!   to round-off.
+//!   is a known multiple of a lattice moment of the kernel: the first-moment matrix
+//!   A_i = -sum_j V_j F(r) r_ij r_ij^T of Eq. (15) (the identity in the continuum), which
+//!   `surface::moments` computes, or the second and fourth moments the tests sum over the
+//!   lattice offsets. These hold to round-off, and each moment is compared with its continuum
+//!   value with the lattice quadrature error as the tolerance;
+//! - pair tests: two particles, whose rates are the paper's pair term written out by hand.
 //!
 //! Interior means the particle's whole support (2h = 3 dx) lies inside the block.
 
