@@ -384,4 +384,30 @@ mod tests {
         let (_, c) = classify(&film, &[], dx);
         assert!(c.iter().all(|k| *k == SurfaceClass::Surface));
     }
+
+    #[test]
+    fn the_middle_of_a_symmetric_film_is_not_surface_at_any_scale() {
+        // A film three particles thick: its middle row has a support that is not nearly empty
+        // (lambda_min above Marrone's 0.2) and a colour gradient that cancels to round-off by
+        // symmetry, so it has no normal to scan along and is not surface; both faces are.
+        // The round-off floor |L grad c| h <= 1e-6 is dimensionless: the same answer at
+        // dx = 1 um and 1 mm.
+        for dx in [1e-6, 1e-3] {
+            let film = lattice_block(Vec2::zeros(), Vec2::new(40.0 * dx, 3.0 * dx), dx);
+            let (p, c) = classify(&film, &[], dx);
+            for i in 0..p.len() {
+                let x = p.pos[i];
+                if x.x < 4.0 * dx || x.x > 36.0 * dx {
+                    continue;
+                }
+                let middle = x.y > dx && x.y < 2.0 * dx;
+                assert_eq!(
+                    c[i] == SurfaceClass::Surface,
+                    !middle,
+                    "dx = {dx}: {:?} at {x:?}",
+                    c[i]
+                );
+            }
+        }
+    }
 }
