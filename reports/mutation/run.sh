@@ -14,8 +14,12 @@
 # Environment: MUTANTS_OUT (default target/mutation/run) is where cargo-mutants writes its
 # mutants.out/; MUTANTS_JOBS (default 1) the number of parallel builds; MUTANTS_SHARD=k/n tests
 # only every n-th mutant from the k-th (round-robin: a sample spread over every file, for a
-# first look when the whole run does not fit). Needs cargo and python3.
+# first look when the whole run does not fit); MUTANTS_RE=REGEX only the mutants whose name
+# (FILE:LINE:COLUMN: what it does) matches. Needs cargo and python3.
 set -euo pipefail
+# The body is one function, read whole before it runs: editing this file during a run (hours)
+# cannot change what the run does.
+main() {
 cd "$(dirname "$0")/../.."
 version=27.1.0
 here=reports/mutation
@@ -43,6 +47,10 @@ files=()
 for f in "${physics[@]}"; do files+=(--file "$f"); done
 # Every mutant of the files, sampled or not (the summary counts how many a sample left out).
 cargo mutants --list "${files[@]}" > "$out/list.txt"
+if [[ -n "${MUTANTS_RE:-}" ]]; then
+    files+=(--re "$MUTANTS_RE")
+    echo "only: $MUTANTS_RE" >> "$out/commit"
+fi
 if [[ -n "${MUTANTS_SHARD:-}" ]]; then
     files+=(--shard "$MUTANTS_SHARD" --sharding round-robin)
     echo "sample: shard $MUTANTS_SHARD (round-robin)" >> "$out/commit"
@@ -57,3 +65,5 @@ if (( status != 0 && status != 2 && status != 3 )); then
     exit "$status"
 fi
 python3 "$here/summarise.py" "$out"
+}
+main "$@"

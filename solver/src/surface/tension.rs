@@ -238,7 +238,10 @@ mod tests {
         // A hole whose surface particles sit on R = 10: its boundary is at 9.5.
         assert!((boundary_curvature(-0.1, 0.5) + 1.0 / 9.5).abs() < 1e-15);
         assert_eq!(boundary_curvature(0.0, 0.5), 0.0);
-        // A hole tighter than the offset keeps the curvature of the centres.
+        // A hole tighter than the offset keeps the curvature of the centres: 1 + kappa d at
+        // most 0.5 (here 0.25, and 0.45 for a hole of radius 1.82 with d = 1).
         assert_eq!(boundary_curvature(-1.5, 0.5), -1.5);
+        assert_eq!(boundary_curvature(-0.55, 1.0), -0.55);
+        assert!((boundary_curvature(-0.45, 1.0) + 0.45 / 0.55).abs() < 1e-15);
     }
 }
