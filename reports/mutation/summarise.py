@@ -11,7 +11,8 @@ script:
 - missed.csv: file,line,mutant,equivalent,reason: every missed mutant (cargo-mutants' name,
   FILE:LINE:COLUMN: what it does), with the reason from equivalent.csv (columns mutant,reason)
   when it is explained there as equivalent (the same behaviour for every input the solver can
-  be given, or a difference no observable carries);
+  be given, or a difference no observable carries), or else the note from notes.csv (what a
+  test would need to catch it);
 - README.md: the commits, the cargo-mutants version, the command and the table with the caught
   fraction of the viable mutants per file.
 Standard library only.
@@ -65,8 +66,8 @@ def load(dirs):
     return outcomes, listed, commits, versions, times
 
 
-def load_equivalent():
-    path = os.path.join(HERE, "equivalent.csv")
+def load_reasons(name):
+    path = os.path.join(HERE, name)
     reasons = {}
     if os.path.exists(path):
         with open(path, newline="") as f:
@@ -84,7 +85,8 @@ def main(dirs):
     for name in listed:
         file = name.split(":", 1)[0]
         in_file[file] = in_file.get(file, 0) + 1
-    reasons = load_equivalent()
+    reasons = load_reasons("equivalent.csv")
+    notes = load_reasons("notes.csv")
     per_file = OrderedDict()
     for file, _, _, status in sorted(outcomes.values()):
         row = per_file.setdefault(
@@ -112,11 +114,12 @@ def main(dirs):
         for file, line, name, _ in missed:
             reason = reasons.get(name, "")
             explained[file] += bool(reason)
-            w.writerow([file, line, name, "yes" if reason else "no", reason])
+            w.writerow([file, line, name, "yes" if reason else "no", reason or notes.get(name, "")])
 
     def pct(a, b):
         return f"{100.0 * a / b:.1f} %" if b else "-"
 
+    runs = "; ".join(f"{a} to {b or '(stopped before the end)'}" for a, b in times)
     lines = [
         "# Mutation testing of the physics modules",
         "",
@@ -127,12 +130,13 @@ def main(dirs):
         "",
         f"- commit(s): {'; '.join(OrderedDict.fromkeys(commits)) or 'unknown'}",
         f"- cargo-mutants: {', '.join(OrderedDict.fromkeys(versions))}",
-        f"- runs: {'; '.join(f'{a} to {b}' for a, b in times)}",
+        f"- runs: {runs}",
         "",
         "Caught counts a timeout (the tests did not pass). Viable = mutants - unviable (a mutant "
         "that does not compile). `missed.csv` lists every missed mutant; `equivalent.csv` gives "
         "the reason for each one that is equivalent (no test can tell it from the original). "
-        "`mutants` counts the mutants the runs tested; `in file` every mutant cargo-mutants makes "
+        "`notes.csv` says, for a missed mutant that is not equivalent, what a test needs to "
+        "catch it. `mutants` counts the mutants the runs tested; `in file` every mutant cargo-mutants makes "
         "of the file (more when a run was a sample, or did not finish).",
         "",
         "| file | in file | mutants | viable | caught | missed | of which equivalent | timeout "

@@ -239,9 +239,10 @@ mod tests {
         assert!((boundary_curvature(-0.1, 0.5) + 1.0 / 9.5).abs() < 1e-15);
         assert_eq!(boundary_curvature(0.0, 0.5), 0.0);
         // A hole tighter than the offset keeps the curvature of the centres: 1 + kappa d at
-        // most 0.5 (here 0.25, and 0.45 for a hole of radius 1.82 with d = 1).
+        // most 0.5 (here 0.25, and 0.4 for a hole of radius 3.3 with d = 2; a hole of
+        // radius 5 with d = 2 has 1 + kappa d = 0.6 and its boundary at radius 3).
         assert_eq!(boundary_curvature(-1.5, 0.5), -1.5);
-        assert_eq!(boundary_curvature(-0.55, 1.0), -0.55);
-        assert!((boundary_curvature(-0.45, 1.0) + 0.45 / 0.55).abs() < 1e-15);
+        assert_eq!(boundary_curvature(-0.3, 2.0), -0.3);
+        assert!((boundary_curvature(-0.2, 2.0) + 1.0 / 3.0).abs() < 1e-15);
     }
 }
