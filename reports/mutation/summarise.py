@@ -154,6 +154,14 @@ def main(dirs):
             f"| {row['timeout']} | {pct(caught, viable)} | {pct(caught + eq, viable)} |"
         )
     lines.append("")
+    tested, listed_total = total["mutants"], sum(in_file.values())
+    if listed_total and tested < listed_total:
+        lines += [
+            f"These runs tested {tested} of the {listed_total} mutants of the files: a partial "
+            "result (a sample, or a run stopped before its end); `reports/mutation/run.sh` with "
+            "no argument tests them all.",
+            "",
+        ]
     with open(os.path.join(HERE, "README.md"), "w") as f:
         f.write("\n".join(lines))
     print("\n".join(lines))
