@@ -289,4 +289,48 @@ mod tests {
         // Small St: lambda ~ sqrt(St / 2).
         assert!((stefan_lambda(1e-4) / (0.5e-4f64).sqrt() - 1.0).abs() < 1e-4);
     }
+
+    /// The steady field against `reference-data/moving-source/steady_reference.py` (the K0 form
+    /// by scipy's adaptive quadrature): two independent evaluations of the same integral agree.
+    #[test]
+    fn the_steady_field_is_the_moving_line_source_of_the_reference_script() {
+        for pe in ["1", "10"] {
+            let path = format!(
+                "{}/../reference-data/moving-source/steady_Pe={pe}.csv",
+                env!("CARGO_MANIFEST_DIR")
+            );
+            let mut r = csv::Reader::from_path(&path).unwrap();
+            let pe: f64 = pe.parse().unwrap();
+            let rb = 50e-6;
+            let g = GaussianFlux {
+                q0: 0.5 * 2.0 * 3.5 / (std::f64::consts::PI * rb * rb),
+                radius: rb,
+                x0: 0.0,
+                speed: 2.0 * HS.alpha() * pe / rb,
+                start: 0.0,
+                end: f64::INFINITY,
+            };
+            let rows: Vec<(f64, f64, f64)> = r
+                .records()
+                .map(|rec| {
+                    let rec = rec.unwrap();
+                    (
+                        rec[1].parse().unwrap(),
+                        rec[2].parse().unwrap(),
+                        rec[3].parse().unwrap(),
+                    )
+                })
+                .collect();
+            // Within 1e-6 of the peak rise everywhere (the script writes 13 digits of T).
+            let peak = rows.iter().map(|r| r.2 - 300.0).fold(0.0, f64::max);
+            for &(xi, depth, t) in &rows {
+                let ours = HS.moving_steady(&g, xi, depth);
+                assert!(
+                    (ours - t).abs() < 1e-6 * peak,
+                    "Pe = {pe}, xi = {xi}, depth = {depth}: {ours} vs {t}"
+                );
+            }
+            assert_eq!(rows.len(), 262);
+        }
+    }
 }

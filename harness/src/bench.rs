@@ -123,10 +123,34 @@ pub fn square_droplet_scene(n: usize) -> (Particles, Physics) {
     (particles, physics)
 }
 
+/// The dam break with heat transfer on: conduction (fused into the fluid pair loop) and a
+/// Gaussian beam of Eq. (65) moving over the column's top, absorbed by the laser grid; its
+/// ratio to `dam-break` at the same size is the cost of the thermal terms.
+pub fn dam_break_heated_scene(n: usize) -> (Particles, Physics) {
+    let (mut particles, mut physics) = dam_break_scene(n);
+    particles.enable_temperature(300.0);
+    physics.conduction = Some(meltsph::physics::Conduction::constant(0.6, 4186.0));
+    let p = dam_break::DamBreakParams::default();
+    physics.laser = Some(meltsph::laser::Laser {
+        beam: meltsph::laser::Beam::Moving {
+            power: 100.0,
+            radius: 0.1 * p.a,
+            start: 0.0,
+            end: f64::INFINITY,
+            x0: 0.0,
+            speed: 0.1,
+        },
+        absorptivity: 0.5,
+        grid: meltsph::laser::AbsorptionGrid::covering(-0.1 * p.a, 4.1 * p.a, physics.dx),
+    });
+    (particles, physics)
+}
+
 /// The scenes `bench` measures.
 pub fn scenes() -> Vec<(&'static str, Builder)> {
     vec![
         ("dam-break", dam_break_scene as Builder),
+        ("dam-break-heated", dam_break_heated_scene as Builder),
         ("square-droplet-geometric", square_droplet_scene as Builder),
     ]
 }

@@ -22,4 +22,5 @@ pub mod report;
 pub mod run;
 pub mod scenes;
 pub mod size;
+pub mod slab;
 pub mod vtk;

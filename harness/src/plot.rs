@@ -723,6 +723,30 @@ impl ParticleMap {
     }
 }
 
+/// One colour per time (SPH dots and the analytic line of the same time alike): the series'
+/// labels end in `t = ... ms`.
+pub fn colour_by_time(series: &mut [Series]) {
+    let palette = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+    ];
+    let mut times: Vec<String> = Vec::new();
+    for s in series.iter_mut() {
+        let Some(k) = s.label.find("t = ") else {
+            s.color = RGBColor(0, 0, 0);
+            continue;
+        };
+        let key = s.label[k..].to_string();
+        let idx = times.iter().position(|x| *x == key).unwrap_or_else(|| {
+            times.push(key);
+            times.len() - 1
+        });
+        s.color = palette[idx % palette.len()];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -114,6 +114,9 @@ const HUGE: &[(&str, &[&str])] = &[
     ("gradient-surface-gaussian", &["dx=1e-9"]),
     ("marangoni-layer", &["length=10"]),
     ("conduction-gaussian", &["half_side=1"]),
+    ("conduction-flux", &["depth=1"]),
+    ("stefan-melting", &["front_depth=1"]),
+    ("moving-source", &["dx_over_length=0.01", "time_factor=10"]),
 ];
 
 #[test]
@@ -167,7 +170,7 @@ fn a_variant_with_gates_that_stops_fails_the_case() {
         "FAILED  droplet-collision",
         "variant geometric-fit stopped",
         "non-standard run",
-        "gate `radius_error` (variant `*`) of gates.json judged no row",
+        "gate `radius_mm` (variant `*`) of gates.json judged no row",
     ] {
         assert!(out.contains(needle), "`{out}` lacks `{needle}`");
     }

@@ -143,6 +143,9 @@ case_tests! {
     gradient_surface_gaussian => "gradient-surface-gaussian",
     marangoni_layer => "marangoni-layer",
     conduction_gaussian => "conduction-gaussian",
+    conduction_flux => "conduction-flux",
+    stefan_melting => "stefan-melting",
+    moving_source => "moving-source",
 }
 
 #[test]

@@ -398,7 +398,7 @@ fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput,
             Mark::Dashed,
         ));
     }
-    colour_by_time(&mut chart.series);
+    crate::plot::colour_by_time(&mut chart.series);
     chart.save(&ctx.out.join("temperature_profile.png"))?;
     plots.push("temperature_profile.png".to_string());
 
@@ -425,7 +425,7 @@ fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput,
         vec![(-extent * um, 0.0), (extent * um, 0.0)],
         Mark::Dashed,
     ));
-    colour_by_time(&mut err.series);
+    crate::plot::colour_by_time(&mut err.series);
     err.save(&ctx.out.join("profile_error.png"))?;
     plots.push("profile_error.png".to_string());
 
@@ -507,28 +507,4 @@ fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput,
         tables: vec![table.to_string()],
         ..Default::default()
     })
-}
-
-/// One colour per time (SPH dots and the analytic line of the same time alike): the series'
-/// labels end in `t = ... ms`.
-fn colour_by_time(series: &mut [Series]) {
-    let palette = [
-        plotters::style::RGBColor(0, 114, 178),
-        plotters::style::RGBColor(213, 94, 0),
-        plotters::style::RGBColor(0, 158, 115),
-        plotters::style::RGBColor(204, 121, 167),
-    ];
-    let mut times: Vec<String> = Vec::new();
-    for s in series.iter_mut() {
-        let Some(k) = s.label.find("t = ") else {
-            s.color = plotters::style::RGBColor(0, 0, 0);
-            continue;
-        };
-        let key = s.label[k..].to_string();
-        let idx = times.iter().position(|x| *x == key).unwrap_or_else(|| {
-            times.push(key);
-            times.len() - 1
-        });
-        s.color = palette[idx % palette.len()];
-    }
 }

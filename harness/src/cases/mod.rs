@@ -4,13 +4,16 @@
 use crate::case::Case;
 
 pub mod circle_curvature;
+pub mod conduction_flux;
 pub mod conduction_gaussian;
 pub mod dam_break;
 pub mod droplet_collision;
 pub mod droplet_drift;
 pub mod hydrostatic;
 pub mod marangoni_layer;
+pub mod moving_source;
 pub mod square_droplet;
+pub mod stefan_melting;
 pub mod surface_gradient;
 
 /// Every case.
@@ -41,6 +44,9 @@ pub fn registry() -> Vec<&'static dyn Case> {
                 ),
                 leak(marangoni_layer::case()),
                 leak(conduction_gaussian::case().with_report(conduction_gaussian::REPORT)),
+                leak(conduction_flux::case().with_report(conduction_flux::REPORT)),
+                leak(stefan_melting::case().with_report(stefan_melting::REPORT)),
+                leak(moving_source::case().with_report(moving_source::REPORT)),
             ]
         })
         .clone()
