@@ -167,6 +167,20 @@ pub struct CaseOutput {
 }
 
 impl CaseOutput {
+    /// The result of one variant's run: its value, or `None` when its simulation stopped (a
+    /// result, recorded by [`record_stop`](Self::record_stop), not a harness failure; the
+    /// other variants go on); any other error is the case's.
+    pub fn keep_going<T>(&mut self, result: Result<T, CaseError>) -> Result<Option<T>, CaseError> {
+        match result {
+            Ok(v) => Ok(Some(v)),
+            Err(CaseError::Simulation { variant, source }) => {
+                self.record_stop(&variant, &source);
+                Ok(None)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
     /// Records a variant whose simulation stopped (a non-finite state, a density error above
     /// the limit): the rows `completed` = 0 (reference 1) and `stopped_at_time_s`, and a note
     /// with the message. The other variants of the case go on.

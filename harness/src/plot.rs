@@ -526,6 +526,18 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// The colours of series that are told apart by order (Okabe & Ito's colour-blind-safe set,
+/// and a grey).
+pub const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(120, 120, 120),
+];
+
 /// Fixed colours for the schemes and the references, by name prefix.
 pub fn color_for(label: &str) -> RGBColor {
     let l = label.to_lowercase();
@@ -555,15 +567,7 @@ pub fn color_for(label: &str) -> RGBColor {
         }
     }
     // Other labels: a stable colour from a hash of the name.
-    let palette = [
-        RGBColor(0, 114, 178),
-        RGBColor(213, 94, 0),
-        RGBColor(0, 158, 115),
-        RGBColor(204, 121, 167),
-        RGBColor(230, 159, 0),
-        RGBColor(86, 180, 233),
-        RGBColor(120, 120, 120),
-    ];
+    let palette = PALETTE;
     let h = l
         .bytes()
         .fold(7u32, |a, b| a.wrapping_mul(31).wrapping_add(b as u32));
@@ -726,12 +730,7 @@ impl ParticleMap {
 /// One colour per time (SPH dots and the analytic line of the same time alike): the series'
 /// labels end in `t = ... ms`.
 pub fn colour_by_time(series: &mut [Series]) {
-    let palette = [
-        RGBColor(0, 114, 178),
-        RGBColor(213, 94, 0),
-        RGBColor(0, 158, 115),
-        RGBColor(204, 121, 167),
-    ];
+    let palette = &PALETTE[..4];
     let mut times: Vec<String> = Vec::new();
     for s in series.iter_mut() {
         let Some(k) = s.label.find("t = ") else {

@@ -108,7 +108,14 @@ pub fn drive_custom(
     snapshot(sim, ctx, false)?;
     let mut k = 1u64;
     loop {
-        let target = (k as f64 * output_dt).min(end_time);
+        // The last output lands on the end time, also when k output_dt falls short of it
+        // by round-off (otherwise the end would be sampled twice).
+        let next = k as f64 * output_dt;
+        let target = if next >= end_time * (1.0 - 1e-12) {
+            end_time
+        } else {
+            next
+        };
         while sim.time() < target * (1.0 - 1e-12) {
             before_step(sim);
             sim.step_until(target).map_err(CaseError::sim(variant))?;

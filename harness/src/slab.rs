@@ -133,6 +133,17 @@ pub fn column(p: &Particles, x: f64, dx: f64) -> Vec<(f64, f64)> {
     out
 }
 
+/// (x, T) of the top row of material (centres at depth dx/2), by x.
+pub fn top_row(p: &Particles, dx: f64) -> Vec<(f64, f64)> {
+    let t = p.temperature.as_deref().expect("a thermal scene");
+    let mut row: Vec<(f64, f64)> = (0..p.len())
+        .filter(|&i| p.kind[i].is_material() && (p.pos[i].y + 0.5 * dx).abs() < 0.25 * dx)
+        .map(|i| (p.pos[i].x, t[i]))
+        .collect();
+    row.sort_by(|a, b| a.0.total_cmp(&b.0));
+    row
+}
+
 /// The depth below y = 0 of the centre of the deepest material particle that has ever
 /// reached the melting temperature (0 when none has): the melt depth of Figs. 12 and 18.
 pub fn melt_depth(p: &Particles, phase: &PhaseChange) -> f64 {

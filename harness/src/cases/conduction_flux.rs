@@ -180,11 +180,8 @@ fn run(p: &ConductionFluxParams, ctx: &mut RunContext) -> Result<CaseOutput, Cas
         ..Default::default()
     };
     for &top in &p.tops {
-        match run_top(p, top, ctx, &mut out) {
-            Ok(()) => {}
-            Err(CaseError::Simulation { variant, source }) => out.record_stop(&variant, &source),
-            Err(e) => return Err(e),
-        }
+        let r = run_top(p, top, ctx, &mut out);
+        out.keep_going(r)?;
     }
     Ok(out)
 }
@@ -301,10 +298,6 @@ fn run_top(
         slab::thermal_fields,
         |s| {
             let t = s.time();
-            // The drive may sample the end twice (k output_dt short of it by round-off).
-            if surface_hist.last().is_some_and(|l| (t - l.0).abs() <= tol) {
-                return;
-            }
             let col = slab::column(s.particles(), x_axis, dx);
             let (ts_v, ts_e, es) = rise_error(&col, surface_point, t);
             let (td_v, td_e, _) = rise_error(&col, depth_point, t);
@@ -449,12 +442,7 @@ fn run_top(
     out.plots.push(name);
 
     if top == TopCondition::FluxGaussian {
-        let temp = sp.temperature.as_deref().expect("thermal");
-        let mut top_row: Vec<(f64, f64)> = (0..sp.len())
-            .filter(|&i| sp.kind[i].is_material() && (sp.pos[i].y + 0.5 * dx).abs() < 0.25 * dx)
-            .map(|i| (sp.pos[i].x, temp[i]))
-            .collect();
-        top_row.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let top_row = slab::top_row(sp, dx);
         let mut along = LineChart::new(
             format!(
                 "Top row at t = {:.3} ms, {variant}, r_b = {} um",

@@ -225,10 +225,8 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
     let mut out = CaseOutput::default();
     let mut outcomes = Vec::new();
     for &scheme in &p.schemes {
-        match run_scheme(p, scheme, &paper, ctx, &mut ts) {
-            Ok(o) => outcomes.push((scheme, o)),
-            Err(CaseError::Simulation { variant, source }) => out.record_stop(&variant, &source),
-            Err(e) => return Err(e),
+        if let Some(o) = out.keep_going(run_scheme(p, scheme, &paper, ctx, &mut ts))? {
+            outcomes.push((scheme, o));
         }
     }
     let mut plots = Vec::new();

@@ -122,13 +122,9 @@ fn run(p: &DropletDriftParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseE
     let mut ts = TimeSeries::new(&COLUMNS);
     let mut out = CaseOutput::default();
     for &scheme in &p.schemes {
-        match run_scheme(p, scheme, ctx, &mut ts) {
-            Ok((metrics, stats)) => {
-                out.metrics.extend(metrics);
-                out.runs.push(stats);
-            }
-            Err(CaseError::Simulation { variant, source }) => out.record_stop(&variant, &source),
-            Err(e) => return Err(e),
+        if let Some((metrics, stats)) = out.keep_going(run_scheme(p, scheme, ctx, &mut ts))? {
+            out.metrics.extend(metrics);
+            out.runs.push(stats);
         }
     }
     let ran: Vec<&str> = out.runs.iter().map(|r| r.variant.as_str()).collect();

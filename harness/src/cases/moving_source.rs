@@ -232,22 +232,11 @@ fn golden_max(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// (x, T) of the top row of material.
-fn top_row(sp: &Particles, dx: f64) -> Vec<(f64, f64)> {
-    let t = sp.temperature.as_deref().expect("thermal");
-    let mut row: Vec<(f64, f64)> = (0..sp.len())
-        .filter(|&i| sp.kind[i].is_material() && (sp.pos[i].y + 0.5 * dx).abs() < 0.25 * dx)
-        .map(|i| (sp.pos[i].x, t[i]))
-        .collect();
-    row.sort_by(|a, b| a.0.total_cmp(&b.0));
-    row
-}
-
 /// The deepest crossing of `level` over the columns within [x_lo, x_hi]: in each column, the
 /// depth at which T first falls below `level` from the top, linear between particle centres.
 fn sph_isotherm_depth(sp: &Particles, dx: f64, level: f64, x_lo: f64, x_hi: f64) -> f64 {
     let mut deepest = 0.0f64;
-    for &(x, t_top) in &top_row(sp, dx) {
+    for &(x, t_top) in &slab::top_row(sp, dx) {
         if x < x_lo || x > x_hi || t_top < level {
             continue;
         }
@@ -274,11 +263,8 @@ fn run(p: &MovingSourceParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseE
         ..Default::default()
     };
     for &pe in &p.peclet_numbers {
-        match run_variant(p, pe, ctx, &mut out) {
-            Ok(()) => {}
-            Err(CaseError::Simulation { variant, source }) => out.record_stop(&variant, &source),
-            Err(e) => return Err(e),
-        }
+        let r = run_variant(p, pe, ctx, &mut out);
+        out.keep_going(r)?;
     }
     Ok(out)
 }
@@ -342,14 +328,7 @@ fn run_variant(
         slab::thermal_fields,
         |s| {
             let t = s.time();
-            // The drive may sample the end twice (k output_dt short of it by round-off).
-            if history
-                .last()
-                .is_some_and(|l| (t - l.0).abs() <= 1e-9 * sc.end_time)
-            {
-                return;
-            }
-            let peak = top_row(s.particles(), dx)
+            let peak = slab::top_row(s.particles(), dx)
                 .iter()
                 .map(|&(_, v)| v)
                 .fold(f64::NEG_INFINITY, f64::max);
@@ -362,7 +341,7 @@ fn run_variant(
     let sp = sim.particles();
     let t_end = sim.time();
     let xc = centre(t_end);
-    let row = top_row(sp, dx);
+    let row = slab::top_row(sp, dx);
     let r = p.beam_radius;
     let near: Vec<(f64, f64)> = row
         .iter()

@@ -155,11 +155,9 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     let mut out = CaseOutput::default();
     let mut outcomes = Vec::new();
     for &scheme in &p.schemes {
-        match run_scheme(p, scheme, ctx, &mut ts) {
-            Ok(o) => outcomes.push((scheme, o)),
-            // A scheme that makes the droplet blow up is a result, not a harness failure.
-            Err(CaseError::Simulation { variant, source }) => out.record_stop(&variant, &source),
-            Err(e) => return Err(e),
+        // A scheme that makes the droplet blow up is a result, not a harness failure.
+        if let Some(o) = out.keep_going(run_scheme(p, scheme, ctx, &mut ts))? {
+            outcomes.push((scheme, o));
         }
     }
     let p_ref = p.sigma / r_eq;

@@ -26,7 +26,6 @@ use meltsph::Simulation;
 use meltsph::phase::PhaseChange;
 use meltsph::physics::{Conduction, Property};
 use meltsph::property::Piece;
-use plotters::style::RGBColor;
 use serde_json::{Value, json};
 
 use crate::analytic::{stefan_lambda, stefan_temperature};
@@ -159,10 +158,9 @@ fn run(p: &StefanMeltingParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     };
     let mut fronts: Vec<(String, Front, f64)> = Vec::new();
     for v in variants(p) {
-        match run_variant(p, &v, ctx, &mut out) {
-            Ok(f) => fronts.push((v.name.clone(), f, stefan_lambda(v.st))),
-            Err(CaseError::Simulation { variant, source }) => out.record_stop(&variant, &source),
-            Err(e) => return Err(e),
+        let r = run_variant(p, &v, ctx, &mut out);
+        if let Some(f) = out.keep_going(r)? {
+            fronts.push((v.name.clone(), f, stefan_lambda(v.st)));
         }
     }
     // Front against sqrt(t) for every variant, with the exact lines.
@@ -177,13 +175,7 @@ fn run(p: &StefanMeltingParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
         "front depth (um)",
     );
     chart.legend = Legend::LowerRight;
-    let palette = [
-        RGBColor(0, 114, 178),
-        RGBColor(213, 94, 0),
-        RGBColor(0, 158, 115),
-        RGBColor(204, 121, 167),
-        RGBColor(230, 159, 0),
-    ];
+    let palette = &crate::plot::PALETTE[..5];
     for (k, (name, f, lambda)) in fronts.iter().enumerate() {
         let colour = palette[k % palette.len()];
         chart.add(
@@ -253,10 +245,6 @@ fn run_variant(
         slab::thermal_fields,
         |s| {
             let t = s.time();
-            // The drive may sample the end twice (k output_dt short of it by round-off).
-            if front.last().is_some_and(|l| (t - l.0).abs() <= tol) {
-                return;
-            }
             let sp = s.particles();
             let f = slab::liquid_depth(sp, &phase, x, dx);
             let fe = front_exact(t);
