@@ -168,7 +168,7 @@ fn run(p: &StefanMeltingParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     let um = 1.0e6;
     let mut chart = LineChart::new(
         format!(
-            "Melt front against sqrt(t), dx = {} um (line: 2 lambda sqrt(alpha t))",
+            "Melt front against sqrt(t), dx = {} um (lines: 2 lambda sqrt(alpha t); band=1K covers St=1)",
             p.dx * um
         ),
         "sqrt(t) (s^0.5)",
