@@ -349,11 +349,15 @@ pub fn plot_case(dir: &Path, case: &str, points: &[Point]) -> anyhow::Result<Vec
                 Some(o) => format!("{scheme} (observed order {o:.2})"),
                 None => scheme.to_string(),
             };
-            res.add(Series::new(
-                label,
-                lp.iter().map(|p| (p.x, p.error.abs())).collect(),
-                Mark::LineDots,
-            ));
+            // Coloured by the scheme, as in the cost chart.
+            res.add(
+                Series::new(
+                    label,
+                    lp.iter().map(|p| (p.x, p.error.abs())).collect(),
+                    Mark::LineDots,
+                )
+                .color(crate::plot::color_for(scheme)),
+            );
         }
         // Order-1 and order-2 guides through the geometric centre of the data.
         let good: Vec<&Point> = in_group
@@ -379,11 +383,32 @@ pub fn plot_case(dir: &Path, case: &str, points: &[Point]) -> anyhow::Result<Vec
                 );
             }
         }
+        distinct_colours(&mut cost.series);
+        distinct_colours(&mut res.series);
         cost.save(&dir.join(&files[0]))?;
         res.save(&dir.join(&files[1]))?;
         written.extend(files);
     }
     Ok(written)
+}
+
+/// Series whose label colours ([`crate::plot::color_for`]) coincide get the first colour of
+/// the palette that no other series uses (the guides, grey, keep theirs).
+fn distinct_colours(series: &mut [Series]) {
+    let palette = crate::plot::PALETTE;
+    for k in 1..series.len() {
+        let (before, rest) = series.split_at_mut(k);
+        let s = &mut rest[0];
+        if s.mark == Mark::Dashed || !before.iter().any(|b| b.color == s.color) {
+            continue;
+        }
+        if let Some(c) = palette
+            .iter()
+            .find(|c| !before.iter().any(|b| b.color == **c))
+        {
+            s.color = *c;
+        }
+    }
 }
 
 /// One planned run of the study.

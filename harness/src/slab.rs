@@ -11,8 +11,9 @@
 //!   material columns they mirror ([`meltsph::Particles::set_mirror`]): a plane of symmetry,
 //!   so a strip a few columns wide is a slab of infinite width, and a Gaussian beam centred on
 //!   x = 0 needs only the half x > 0;
-//! - **held top**: three layers of Dirichlet walls above y = 0 at T_w (the held surface of the
-//!   Stefan problem and of the `temperature` top condition);
+//! - **held top**: three layers of Dirichlet walls above y = 0 holding T_w (the held surface
+//!   of the Stefan problem and of the `temperature` top condition), either the paper's walls at
+//!   T_w ([`HeldWalls::Layers`]) or image walls ([`HeldWalls::Image`]);
 //! - everything else is the adiabatic free boundary of the truncated kernel (no walls).
 //!
 //! **The 2D convention** (used alike for mass, laser power and losses, so that the energy
@@ -23,12 +24,38 @@
 use meltsph::geometry::lattice_block;
 use meltsph::phase::{PhaseChange, initial_kind};
 use meltsph::{Kind, Particles, Simulation, Vec2};
+use serde::{Deserialize, Serialize};
 
 use crate::vtk::Snapshot;
 
 /// Layers of walls at a held boundary, and columns of mirror walls at a side: the support of
 /// the kernel at h = 1.5 dx is 2h = 3 dx.
 pub const WALL_LAYERS: usize = 3;
+
+/// How the walls of a held top hold its temperature T_w.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HeldWalls {
+    /// The paper's Dirichlet boundary (Section 6 of [ZKB25]): three layers of walls at T_w. A
+    /// wall holds T_w at its centre, so the held surface is the first layer's centres, dx/2
+    /// above the material's top: a first-order offset.
+    Layers,
+    /// Image walls ([`meltsph::Particles::set_image`]): each wall is at 2 T_w - T of the
+    /// material particle it mirrors across y = 0 (point-reflected in the corners above a
+    /// mirror side), so the field is T_w on y = 0 to second order.
+    Image,
+}
+
+impl HeldWalls {
+    /// The names, as `--set` takes them.
+    pub const NAMES: &'static [&'static str] = &["layers", "image"];
+    /// Both kinds.
+    pub const ALL: [Self; 2] = [Self::Layers, Self::Image];
+    /// The name.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
 
 /// The layout of a slab.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,8 +70,10 @@ pub struct SlabLayout {
     pub mirror_left: bool,
     /// Mirror walls beyond x = W.
     pub mirror_right: bool,
-    /// Dirichlet walls at this temperature (K) above y = 0.
+    /// Dirichlet walls holding this temperature (K) above y = 0.
     pub held_top: Option<f64>,
+    /// How the walls of the held top hold it.
+    pub held_walls: HeldWalls,
 }
 
 impl SlabLayout {
@@ -98,6 +127,9 @@ impl SlabLayout {
             for x in lattice_block(Vec2::new(lo, 0.0), Vec2::new(hi, top), dx) {
                 let k = p.push(Kind::Wall, x, Vec2::zeros(), rho, mass);
                 p.temperature.as_mut().expect("enabled")[k] = tw;
+                if self.held_walls == HeldWalls::Image {
+                    p.set_image(k, self.image_partner(x), tw);
+                }
             }
             p.set_dirichlet(|x| x.y > 0.0);
         }
@@ -118,6 +150,23 @@ impl SlabLayout {
             }
         }
         p
+    }
+
+    /// The index of the material particle a top wall at `x` mirrors: reflected across y = 0,
+    /// and across the side it lies beyond (a corner above a mirror side).
+    fn image_partner(&self, x: Vec2) -> usize {
+        let w = self.width();
+        let rx = if x.x < 0.0 {
+            -x.x
+        } else if x.x > w {
+            2.0 * w - x.x
+        } else {
+            x.x
+        };
+        let col = ((rx / self.dx).floor() as usize).min(self.columns - 1);
+        let row_from_top = ((x.y / self.dx).floor() as usize).min(self.rows - 1);
+        // Row-major from the bottom row.
+        (self.rows - 1 - row_from_top) * self.columns + col
     }
 }
 
@@ -217,6 +266,7 @@ mod tests {
                 mirror_left: ml,
                 mirror_right: mr,
                 held_top: top,
+                held_walls: HeldWalls::Layers,
             };
             let p = l.build(4000.0, 300.0, None);
             assert_eq!(p.len(), l.particle_count());
@@ -239,6 +289,38 @@ mod tests {
     }
 
     #[test]
+    fn image_walls_mirror_the_material_across_the_top_and_the_sides() {
+        let l = SlabLayout {
+            dx: 1.0,
+            columns: 4,
+            rows: 5,
+            mirror_left: true,
+            mirror_right: false,
+            held_top: Some(800.0),
+            held_walls: HeldWalls::Image,
+        };
+        let p = l.build(1.0, 300.0, None);
+        let (mirror, held) = (p.mirror.as_ref().unwrap(), p.image_held.as_ref().unwrap());
+        let index = p.index_of_id();
+        let mut images = 0;
+        for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Wall) {
+            let x = p.pos[i];
+            let partner = p.pos[index[mirror[i] as usize]];
+            if x.y > 0.0 {
+                // Every top wall, corners included, is the point mirrored across y = 0 (and
+                // across x = 0 beyond the left side), held at 800 K.
+                images += 1;
+                assert_eq!(held[i], 800.0);
+                assert_eq!(partner, Vec2::new(x.x.abs(), -x.y), "{x:?}");
+            } else {
+                assert!(held[i].is_nan());
+                assert_eq!(partner, Vec2::new(-x.x, x.y));
+            }
+        }
+        assert_eq!(images, 3 * (4 + 3));
+    }
+
+    #[test]
     fn the_liquid_depth_sums_the_fractions() {
         let l = SlabLayout {
             dx: 1.0,
@@ -247,6 +329,7 @@ mod tests {
             mirror_left: false,
             mirror_right: false,
             held_top: None,
+            held_walls: HeldWalls::Layers,
         };
         let mut p = l.build(1.0, 0.0, None);
         let ph = PhaseChange::new(10.0, 2.0, 1.0);

@@ -77,6 +77,13 @@ pub struct Particles {
     /// adiabatic to the scheme's accuracy (exactly, for a field uniform along the plane's
     /// normal on a lattice).
     pub mirror: Option<Vec<u32>>,
+    /// For mirror walls of a held boundary ([`Particles::set_image`]): the temperature T_b (K)
+    /// held on the plane halfway between the wall and its partner. Such a wall takes the
+    /// antisymmetric image 2 T_b - T_partner at every evaluation, so that the field is T_b on
+    /// the plane to second order (a wall simply held at T_b holds it at its own centre, half a
+    /// spacing beyond the plane of the material's volumes). NaN for the mirror walls of a plane
+    /// of symmetry (they copy their partner); absent when there are none.
+    pub image_held: Option<Vec<f64>>,
 }
 
 /// Scratch arrays of [`Particles::permute_with`], one per element type.
@@ -147,6 +154,9 @@ impl Particles {
         if let Some(m) = &mut self.mirror {
             m.push(u32::MAX);
         }
+        if let Some(h) = &mut self.image_held {
+            h.push(f64::NAN);
+        }
         i
     }
 
@@ -178,6 +188,19 @@ impl Particles {
         let n = self.pos.len();
         self.dirichlet.get_or_insert_with(|| vec![false; n])[wall] = true;
         self.mirror.get_or_insert_with(|| vec![u32::MAX; n])[wall] = self.id[partner];
+        if let Some(h) = &mut self.image_held {
+            h[wall] = f64::NAN;
+        }
+    }
+
+    /// Makes wall `wall` the antisymmetric image of material particle `partner` about a plane
+    /// held at `held` (K), halfway between them: a Dirichlet wall at 2 held - T_partner at every
+    /// evaluation ([`Particles::image_held`]). The held boundary of second order, as Adami et
+    /// al. (2012) extrapolate the wall velocity for no-slip.
+    pub fn set_image(&mut self, wall: usize, partner: usize, held: f64) {
+        self.set_mirror(wall, partner);
+        let n = self.pos.len();
+        self.image_held.get_or_insert_with(|| vec![f64::NAN; n])[wall] = held;
     }
 
     /// Whether particle `i` is a Dirichlet wall.
@@ -224,6 +247,9 @@ impl Particles {
         if let Some(m) = &mut self.mirror {
             apply(m, order, &mut b.id);
         }
+        if let Some(h) = &mut self.image_held {
+            apply(h, order, &mut b.real);
+        }
     }
 
     /// Bytes of heap memory the arrays hold.
@@ -239,6 +265,7 @@ impl Particles {
                 .sum::<usize>()
             + self.dirichlet.as_ref().map_or(0, |d| d.capacity())
             + self.mirror.as_ref().map_or(0, |m| 4 * m.capacity())
+            + self.image_held.as_ref().map_or(0, |h| 8 * h.capacity())
     }
 
     /// The index of each id: `index_of_id()[id] = current index`.

@@ -143,8 +143,9 @@ pub struct Simulation {
     heat: Option<HeatState>,
     /// The heat records when only a temperature-dependent viscosity reads them.
     viscosity_points: Vec<thermal::HeatPoint>,
-    /// The mirror walls: (index of the wall, id of the particle it copies).
-    mirrors: Vec<(u32, u32)>,
+    /// The mirror walls: (index of the wall, id of its partner, the held temperature of an
+    /// image wall or NaN for a wall that copies its partner).
+    mirrors: Vec<(u32, u32, f64)>,
     /// The index of every id (rebuilt with the list of fixed particles).
     index_of_id: Vec<u32>,
     last: Option<StepInfo>,
@@ -540,11 +541,12 @@ impl Simulation {
         }
         if let Some(m) = &p.mirror {
             self.mirrors.clear();
+            let held = |i: usize| p.image_held.as_ref().map_or(f64::NAN, |h| h[i]);
             self.mirrors.extend(
                 m.iter()
                     .enumerate()
                     .filter(|(_, id)| **id != u32::MAX)
-                    .map(|(i, id)| (i as u32, *id)),
+                    .map(|(i, id)| (i as u32, *id, held(i))),
             );
             self.index_of_id.clear();
             self.index_of_id.resize(p.len(), u32::MAX);
@@ -555,7 +557,8 @@ impl Simulation {
         self.kinds_changed = false;
     }
 
-    /// Mirror walls take their partner's temperature (a plane of symmetry).
+    /// Mirror walls take their partner's temperature (a plane of symmetry), image walls its
+    /// antisymmetric image about their held temperature (a held plane).
     fn update_mirrors(&mut self) {
         if self.mirrors.is_empty() {
             return;
@@ -565,8 +568,13 @@ impl Simulation {
             .temperature
             .as_mut()
             .expect("mirror walls copy a temperature");
-        for &(w, id) in &self.mirrors {
-            t[w as usize] = t[self.index_of_id[id as usize] as usize];
+        for &(w, id, held) in &self.mirrors {
+            let partner = t[self.index_of_id[id as usize] as usize];
+            t[w as usize] = if held.is_nan() {
+                partner
+            } else {
+                2.0 * held - partner
+            };
         }
     }
 
@@ -1124,6 +1132,21 @@ fn validate(particles: &Particles, physics: &Physics) -> Result<(), SimulationEr
                 return bad(format!(
                     "particle {i} mirrors id {id}: a mirror must be a Dirichlet wall and copy a \
                      fluid or solid particle"
+                ));
+            }
+        }
+    }
+    if let Some(h) = &particles.image_held {
+        if h.len() != particles.len() {
+            return bad("the image temperatures must have one entry per particle".into());
+        }
+        for (i, &t) in h.iter().enumerate() {
+            let mirrored = particles.mirror.as_ref().is_some_and(|m| m[i] != u32::MAX);
+            let valid = t.is_nan() || (mirrored && t > 0.0 && t.is_finite());
+            if !valid {
+                return bad(format!(
+                    "particle {i} is an image wall held at {t} K: an image must be a mirror wall \
+                     held at a positive, finite temperature"
                 ));
             }
         }

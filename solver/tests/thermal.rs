@@ -460,3 +460,143 @@ fn mirror_walls_make_a_narrow_strip_behave_as_an_infinite_slab() {
     );
     assert!(b.error() < 1e-10);
 }
+
+/// A strip of 4 columns and `ny` rows between mirror sides at the linear temperature
+/// T = 800 K + G y (y < 0, G = -2e6 K/m), its top held at `held` K by three rows of walls:
+/// image walls (the antisymmetric images of the rows below, corners point-reflected) when
+/// `image`, else walls at `held` (the paper's Dirichlet layers).
+fn held_strip(ny: usize, held: f64, image: bool) -> Simulation {
+    const G: f64 = -2e6;
+    let (w, d) = (4.0 * DX, ny as f64 * DX);
+    let mut p = Particles::new();
+    for x in lattice_block(Vec2::new(0.0, -d), Vec2::new(w, 0.0), DX) {
+        p.push(Kind::Fluid, x, Vec2::zeros(), RHO, RHO * DX * DX);
+    }
+    p.enable_temperature(300.0);
+    let material = p.len();
+    for i in 0..material {
+        p.temperature.as_mut().unwrap()[i] = 800.0 + G * p.pos[i].y;
+    }
+    // The partner of a point beyond the sides or the top: reflected across each plane it is
+    // beyond; walls only where some reflection lands on material.
+    let reflect = |x: Vec2| {
+        let rx = if x.x < 0.0 {
+            -x.x
+        } else if x.x > w {
+            2.0 * w - x.x
+        } else {
+            x.x
+        };
+        Vec2::new(rx, if x.y > 0.0 { -x.y } else { x.y })
+    };
+    let find = |p: &Particles, x: Vec2| {
+        (0..material)
+            .find(|&i| (p.pos[i] - x).norm() < 1e-3 * DX)
+            .unwrap()
+    };
+    let beyond = lattice_block(
+        Vec2::new(-3.0 * DX, -d),
+        Vec2::new(w + 3.0 * DX, 3.0 * DX),
+        DX,
+    );
+    for x in beyond {
+        if (0.0..w).contains(&x.x) && x.y < 0.0 {
+            continue;
+        }
+        let partner = find(&p, reflect(x));
+        let wall = p.push(Kind::Wall, x, Vec2::zeros(), RHO, RHO * DX * DX);
+        p.temperature.as_mut().unwrap()[wall] = held;
+        if x.y > 0.0 && image {
+            p.set_image(wall, partner, held);
+        } else if x.y > 0.0 {
+            p.set_dirichlet(|y| y == x);
+        } else {
+            p.set_mirror(wall, partner);
+        }
+    }
+    let mut ph = Physics::new(DX, RHO, 0.01);
+    ph.conduction = Some(Conduction::constant(20.0, CP));
+    Simulation::new(p, ph).unwrap()
+}
+
+#[test]
+fn image_walls_hold_the_plane_of_the_volumes_to_second_order() {
+    // The linear field's plane value, 800 K at y = 0: image walls continue the field linearly,
+    // so the rows whose support reaches no further than the walls keep their temperature (the
+    // lattice Laplacian of a linear field is zero); the paper's walls at 800 K hold 800 K at
+    // y = dx/2, a kink that heats the top row.
+    // 40 rows: the free bottom's lag reaches up by the support (3 rows) per evaluation, 30 rows
+    // in the five steps' ten evaluations.
+    let ny = 40;
+    let change = |image: bool| {
+        let mut sim = held_strip(ny, 800.0, image);
+        let before = column(&sim, 1.5 * DX);
+        sim.compute_rates();
+        if image {
+            // The wall at dx/2 above a column is 2 T_b - T(-dx/2) = 800 + G dx/2 (not T_b - T
+            // or 2 T_b + T): the linear field itself.
+            let p = sim.particles();
+            let t = p.temperature.as_ref().unwrap();
+            for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Wall) {
+                let x = p.pos[i];
+                if x.y > 0.0 {
+                    let expected = 800.0 - 2e6 * x.y;
+                    assert!(
+                        (t[i] - expected).abs() < 1e-9,
+                        "{x:?}: {} vs {expected}",
+                        t[i]
+                    );
+                }
+            }
+        }
+        for _ in 0..5 {
+            sim.step().unwrap();
+        }
+        let after = column(&sim, 1.5 * DX);
+        (0..3)
+            .map(|r| (after[r].1 - before[r].1).abs())
+            .fold(0.0, f64::max)
+    };
+    let (image, layers) = (change(true), change(false));
+    // A rise of G dx / 2 = 4 K across half a spacing: the paper's walls move the top row by a
+    // sizeable fraction of it, the image walls by round-off.
+    assert!(layers > 1e-2, "the paper's walls: {layers} K");
+    assert!(
+        image < 1e-9 * layers,
+        "image walls: {image} K against {layers} K"
+    );
+}
+
+#[test]
+fn an_image_wall_must_be_a_mirror_held_at_a_positive_temperature() {
+    let mut p = Particles::new();
+    p.push(
+        Kind::Fluid,
+        Vec2::new(0.5 * DX, -0.5 * DX),
+        Vec2::zeros(),
+        RHO,
+        RHO * DX * DX,
+    );
+    let w = p.push(
+        Kind::Wall,
+        Vec2::new(0.5 * DX, 0.5 * DX),
+        Vec2::zeros(),
+        RHO,
+        RHO * DX * DX,
+    );
+    p.enable_temperature(300.0);
+    p.set_image(w, 0, 800.0);
+    let mut ph = Physics::new(DX, RHO, 0.01);
+    ph.conduction = Some(Conduction::constant(20.0, CP));
+    assert!(Simulation::new(p.clone(), ph.clone()).is_ok());
+    p.image_held.as_mut().unwrap()[w] = -1.0;
+    let e = Simulation::new(p.clone(), ph.clone())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("image wall"), "{e}");
+    p.image_held.as_mut().unwrap()[w] = f64::NAN;
+    p.image_held.as_mut().unwrap()[0] = 800.0;
+    let e = Simulation::new(p, ph).err().unwrap().to_string();
+    assert!(e.contains("image wall"), "{e}");
+}

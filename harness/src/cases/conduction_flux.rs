@@ -10,8 +10,10 @@
 //! - `flux-gaussian`: the Gaussian beam of Eq. (65) at rest over x = 0, absorbed peak flux q,
 //!   1/e^2 radius r_b, on the half x > 0 (a mirror at x = 0, the beam's plane of symmetry):
 //!   the half-space under a Gaussian flux, by quadrature ([`crate::analytic::HalfSpace::gaussian`]);
-//! - `temperature`: the top held at T_w by three layers of Dirichlet walls above it, on the
-//!   mirrored strip: T - T0 = (T_w - T0) erfc(y / (2 sqrt(alpha t))).
+//! - `temperature`: the top held at T_w by the paper's three layers of Dirichlet walls at T_w
+//!   above it, on the mirrored strip: T - T0 = (T_w - T0) erfc(y / (2 sqrt(alpha t)));
+//! - `temperature-image`: the same, held by image walls (2 T_w - T of the material they mirror
+//!   across y = 0, [`crate::slab::HeldWalls::Image`]), which hold T_w on y = 0 to second order.
 //!
 //! The laser's absorption grid (columns of width dx, the topmost particle of a column takes its
 //! power), the Dirichlet walls, the mirror walls, conduction (Eq. 40) in enthalpy form and the
@@ -33,7 +35,7 @@ use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, Series};
 use crate::report::{ReportSpec, Sweep};
 use crate::scenes::drive_with_fields;
-use crate::slab::{self, SlabLayout};
+use crate::slab::{self, HeldWalls, SlabLayout};
 
 /// How heat enters the top.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -43,15 +45,35 @@ pub enum TopCondition {
     FluxFlat,
     /// A Gaussian absorbed flux of peak q and radius r_b at rest over x = 0.
     FluxGaussian,
-    /// The top held at T_w.
+    /// The top held at T_w by the paper's Dirichlet layers.
     Temperature,
+    /// The top held at T_w by image walls.
+    TemperatureImage,
 }
 
 impl TopCondition {
     /// The names, as `--set` takes them.
-    pub const NAMES: &'static [&'static str] = &["flux-flat", "flux-gaussian", "temperature"];
+    pub const NAMES: &'static [&'static str] = &[
+        "flux-flat",
+        "flux-gaussian",
+        "temperature",
+        "temperature-image",
+    ];
     /// Every condition.
-    pub const ALL: [Self; 3] = [Self::FluxFlat, Self::FluxGaussian, Self::Temperature];
+    pub const ALL: [Self; 4] = [
+        Self::FluxFlat,
+        Self::FluxGaussian,
+        Self::Temperature,
+        Self::TemperatureImage,
+    ];
+    /// The held walls of a held top; None for a flux.
+    fn held_walls(self) -> Option<HeldWalls> {
+        match self {
+            Self::Temperature => Some(HeldWalls::Layers),
+            Self::TemperatureImage => Some(HeldWalls::Image),
+            Self::FluxFlat | Self::FluxGaussian => None,
+        }
+    }
     /// The variant name.
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
@@ -75,7 +97,7 @@ case_params! {
         absorptivity: f64 = 1.0, "1", Allowed::open_closed(0.0, 1.0);
         /// 1/e^2 radius r_b of the Gaussian beam.
         beam_radius: f64 = 100.0e-6, "m", Allowed::positive();
-        /// Temperature T_w of the held top (`temperature`).
+        /// Temperature T_w of the held top (`temperature`, `temperature-image`).
         held_temperature: f64 = 800.0, "K", Allowed::positive();
         /// Initial temperature T0.
         t0: f64 = 300.0, "K", Allowed::positive();
@@ -135,7 +157,8 @@ fn layout(p: &ConductionFluxParams, top: TopCondition) -> SlabLayout {
         rows: (p.depth / p.dx).round().max(1.0) as usize,
         mirror_left: true,
         mirror_right: true,
-        held_top: (top == TopCondition::Temperature).then_some(p.held_temperature),
+        held_top: top.held_walls().map(|_| p.held_temperature),
+        held_walls: top.held_walls().unwrap_or(HeldWalls::Layers),
     }
 }
 
@@ -162,7 +185,9 @@ impl Exact {
         match self.top {
             TopCondition::FluxFlat => self.half.flat_flux(self.q, depth, t),
             TopCondition::FluxGaussian => self.half.gaussian(&self.beam, x, depth, t),
-            TopCondition::Temperature => self.half.fixed_surface(self.tw, depth, t),
+            TopCondition::Temperature | TopCondition::TemperatureImage => {
+                self.half.fixed_surface(self.tw, depth, t)
+            }
         }
     }
 }
@@ -253,7 +278,7 @@ fn run_top(
             x0: 0.0,
             speed: 0.0,
         }),
-        TopCondition::Temperature => None,
+        TopCondition::Temperature | TopCondition::TemperatureImage => None,
     }
     .map(|beam| Laser {
         beam,

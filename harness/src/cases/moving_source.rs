@@ -127,6 +127,7 @@ fn scene(p: &MovingSourceParams, pe: f64) -> Scene {
             mirror_left: false,
             mirror_right: false,
             held_top: None,
+            held_walls: slab::HeldWalls::Layers,
         },
     }
 }

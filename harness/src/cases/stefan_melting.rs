@@ -19,7 +19,9 @@
 //! particle; the depth of the deepest melted particle would move in steps of dx.
 //!
 //! Variants `St=0.1`, `St=0.5`, `St=1` (band 1 % of T_w - T_m) and `band=1K` (St = 1, a band of
-//! 1 K, a quarter of its St=1 band), each run until the exact front is `front_depth` deep.
+//! 1 K, a quarter of its St=1 band), each run until the exact front is `front_depth` deep, with
+//! the paper's Dirichlet layers at T_w; the same four with `-image` hold the top by image walls
+//! ([`crate::slab::HeldWalls::Image`]), which put T_w on y = 0 instead of dx/2 above it.
 
 use meltsph::Physics;
 use meltsph::Simulation;
@@ -36,7 +38,7 @@ use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, Series};
 use crate::report::{ReportSpec, Sweep};
 use crate::scenes::drive_with_fields;
-use crate::slab::{self, SlabLayout};
+use crate::slab::{self, HeldWalls, SlabLayout};
 
 case_params! {
     /// Parameters of the melting slab (constant properties of the order of a titanium alloy).
@@ -53,6 +55,8 @@ case_params! {
         narrow_band_stefan: f64 = 1.0, "1", Allowed::closed(0.01, 10.0);
         /// Run the narrow-band variant.
         run_narrow_band: bool = true, "-", Allowed::Any;
+        /// Walls of the held top: the paper's layers at T_w (the variants named by St and band), image walls (the same names with `-image`), or both.
+        held_walls: Vec<HeldWalls> = HeldWalls::ALL.to_vec(), "-", Allowed::OneOf(HeldWalls::NAMES);
         /// Depth of the exact front at the end (sets the end time of each variant).
         front_depth: f64 = 80.0e-6, "m", Allowed::positive();
         /// Samples of the time series per variant.
@@ -100,7 +104,7 @@ pub const REPORT: ReportSpec =
         full: &[8.0e-6, 4.0e-6, 2.0e-6, 1.0e-6],
     });
 
-fn layout(p: &StefanMeltingParams, tw: f64) -> SlabLayout {
+fn layout(p: &StefanMeltingParams, tw: f64, held_walls: HeldWalls) -> SlabLayout {
     SlabLayout {
         dx: p.dx,
         columns: 4,
@@ -108,40 +112,53 @@ fn layout(p: &StefanMeltingParams, tw: f64) -> SlabLayout {
         mirror_left: true,
         mirror_right: true,
         held_top: Some(tw),
+        held_walls,
     }
 }
 
 fn scene_particles(p: &StefanMeltingParams) -> f64 {
-    layout(p, 0.0).particle_count() as f64
+    layout(p, 0.0, HeldWalls::Layers).particle_count() as f64
 }
 
 /// (t, front depth) samples of a run.
 type Front = Vec<(f64, f64)>;
 
-/// One variant: its name, St and band.
+/// One variant: its name, St, band and held walls.
 struct Variant {
     name: String,
     st: f64,
     band: f64,
+    walls: HeldWalls,
 }
 
 fn variants(p: &StefanMeltingParams) -> Vec<Variant> {
     let dtw = |st: f64| st * p.latent_heat / p.heat_capacity;
-    let mut v: Vec<Variant> = p
+    let mut bands: Vec<(String, f64, f64)> = p
         .stefan_numbers
         .iter()
-        .map(|&st| Variant {
-            name: format!("St={st}"),
-            st,
-            band: p.band_fraction * dtw(st),
-        })
+        .map(|&st| (format!("St={st}"), st, p.band_fraction * dtw(st)))
         .collect();
     if p.run_narrow_band {
-        v.push(Variant {
-            name: format!("band={}K", p.narrow_band),
-            st: p.narrow_band_stefan,
-            band: p.narrow_band,
-        });
+        bands.push((
+            format!("band={}K", p.narrow_band),
+            p.narrow_band_stefan,
+            p.narrow_band,
+        ));
+    }
+    let mut v = Vec::new();
+    for &walls in &p.held_walls {
+        for (name, st, band) in &bands {
+            let suffix = match walls {
+                HeldWalls::Layers => "",
+                HeldWalls::Image => "-image",
+            };
+            v.push(Variant {
+                name: format!("{name}{suffix}"),
+                st: *st,
+                band: *band,
+                walls,
+            });
+        }
     }
     v
 }
@@ -156,40 +173,84 @@ fn run(p: &StefanMeltingParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
         ]),
         ..Default::default()
     };
-    let mut fronts: Vec<(String, Front, f64)> = Vec::new();
+    let mut fronts: Vec<(Variant, Front)> = Vec::new();
     for v in variants(p) {
         let r = run_variant(p, &v, ctx, &mut out);
         if let Some(f) = out.keep_going(r)? {
-            fronts.push((v.name.clone(), f, stefan_lambda(v.st)));
+            fronts.push((v, f));
         }
     }
-    // Front against sqrt(t) for every variant, with the exact lines.
+    let mut plots = Vec::new();
+    for walls in HeldWalls::ALL {
+        let of_walls: Vec<&(Variant, Front)> =
+            fronts.iter().filter(|(v, _)| v.walls == walls).collect();
+        if !of_walls.is_empty() {
+            plots.push(front_chart(p, walls, &of_walls, ctx)?);
+        }
+    }
+    if !fronts.is_empty() {
+        plots.push(lag_chart(p, &fronts, ctx)?);
+    }
+    for (k, name) in plots.into_iter().enumerate() {
+        out.plots.insert(k, name);
+    }
+    Ok(out)
+}
+
+/// The colour of a variant: by Stefan number, the narrow band in its own colour.
+fn colour_of(v: &Variant, p: &StefanMeltingParams) -> plotters::style::RGBColor {
+    let palette = &crate::plot::PALETTE;
+    let k = if v.name.starts_with("band=") {
+        p.stefan_numbers.len()
+    } else {
+        p.stefan_numbers
+            .iter()
+            .position(|&st| st == v.st)
+            .unwrap_or(0)
+    };
+    palette[k % palette.len()]
+}
+
+/// The front against sqrt(t) of the variants held by `walls`, with Neumann's lines (one per
+/// Stefan number).
+fn front_chart(
+    p: &StefanMeltingParams,
+    walls: HeldWalls,
+    fronts: &[&(Variant, Front)],
+    ctx: &RunContext,
+) -> Result<String, CaseError> {
     let alpha = p.conductivity / (p.rho0 * p.heat_capacity);
     let um = 1.0e6;
+    let held = match walls {
+        HeldWalls::Layers => "the paper's Dirichlet layers",
+        HeldWalls::Image => "image walls",
+    };
     let mut chart = LineChart::new(
-        format!(
-            "Melt front against sqrt(t), dx = {} um (lines: 2 lambda sqrt(alpha t); band=1K covers St=1)",
-            p.dx * um
-        ),
+        format!("Melt front, top held by {held}, dx = {} um", p.dx * um),
         "sqrt(t) (s^0.5)",
         "front depth (um)",
     );
     chart.legend = Legend::LowerRight;
-    let palette = &crate::plot::PALETTE[..5];
-    for (k, (name, f, lambda)) in fronts.iter().enumerate() {
-        let colour = palette[k % palette.len()];
+    let mut drawn: Vec<f64> = Vec::new();
+    for (v, f) in fronts {
+        let colour = colour_of(v, p);
         chart.add(
             Series::new(
-                format!("SPH, {name}"),
+                format!("SPH, {}", v.name),
                 f.iter().map(|&(t, s)| (t.sqrt(), s * um)).collect(),
                 Mark::Dots,
             )
             .color(colour),
         );
+        if drawn.contains(&v.st) {
+            continue;
+        }
+        drawn.push(v.st);
+        let lambda = stefan_lambda(v.st);
         let t_max = f.last().map_or(0.0, |x| x.0);
         chart.add(
             Series::new(
-                format!("exact, {name} (lambda = {lambda:.4})"),
+                format!("Neumann, St = {} (lambda = {lambda:.4})", v.st),
                 vec![
                     (0.0, 0.0),
                     (t_max.sqrt(), 2.0 * lambda * (alpha * t_max).sqrt() * um),
@@ -199,9 +260,54 @@ fn run(p: &StefanMeltingParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
             .color(colour),
         );
     }
-    chart.save(&ctx.out.join("front_vs_sqrt_time.png"))?;
-    out.plots.insert(0, "front_vs_sqrt_time.png".into());
-    Ok(out)
+    let name = match walls {
+        HeldWalls::Layers => "front_vs_sqrt_time.png".to_string(),
+        HeldWalls::Image => "front_vs_sqrt_time_image.png".to_string(),
+    };
+    chart.save(&ctx.out.join(&name))?;
+    Ok(name)
+}
+
+/// How far the front lags Neumann's (in dx) against the time over the run's length, every
+/// variant: the paper's layers (dots) lag by half a spacing, image walls (line) by a few
+/// hundredths.
+fn lag_chart(
+    p: &StefanMeltingParams,
+    fronts: &[(Variant, Front)],
+    ctx: &RunContext,
+) -> Result<String, CaseError> {
+    let alpha = p.conductivity / (p.rho0 * p.heat_capacity);
+    let mut chart = LineChart::new(
+        format!(
+            "Front lag behind Neumann's solution, dx = {} um",
+            p.dx * 1.0e6
+        ),
+        "t / t_end (1)",
+        "(s_exact - s) / dx (1)",
+    );
+    chart.legend = Legend::Auto;
+    for (v, f) in fronts {
+        let lambda = stefan_lambda(v.st);
+        let t_end = f.last().map_or(1.0, |x| x.0);
+        let mark = match v.walls {
+            HeldWalls::Layers => Mark::Dots,
+            HeldWalls::Image => Mark::Line,
+        };
+        chart.add(
+            Series::new(
+                v.name.clone(),
+                f.iter()
+                    .filter(|&&(t, _)| t > 0.0)
+                    .map(|&(t, s)| (t / t_end, (2.0 * lambda * (alpha * t).sqrt() - s) / p.dx))
+                    .collect(),
+                mark,
+            )
+            .color(colour_of(v, p)),
+        );
+    }
+    let name = "front_lag.png".to_string();
+    chart.save(&ctx.out.join(&name))?;
+    Ok(name)
 }
 
 fn run_variant(
@@ -221,7 +327,7 @@ fn run_variant(
     let front_exact = |t: f64| 2.0 * lambda * (alpha * t).sqrt();
 
     let phase = PhaseChange::new(tm, v.band, p.latent_heat);
-    let lay = layout(p, tw);
+    let lay = layout(p, tw, v.walls);
     let particles = lay.build(p.rho0, phase.solidus, Some(&phase));
     let mut physics = Physics::new(dx, p.rho0, p.c0);
     let mut conduction = Conduction::constant(p.conductivity, p.heat_capacity);
