@@ -8,6 +8,7 @@
 //! [`surface`] (Section 2.3: detection, curvature, surface tension), [`thermal`] (Eqs. 39-40:
 //! heat transfer in enthalpy form, the energy audit), [`laser`] (Eqs. 41, 65 and the grid
 //! absorption), [`losses`] (Eqs. 42-43), [`phase`] (melting, solidification, Eq. 56),
+//! [`shifting`] (particle shifting and barrier forces, Eqs. 49-55),
 //! [`property`] (temperature-dependent properties), [`material`] (Tables 3-4 as data), [`monitor`]. A scene is a set of [`Particles`] and the [`Physics`] it switches on;
 //! [`Simulation`] advances it.
 
@@ -26,6 +27,7 @@ pub mod particles;
 pub mod phase;
 pub mod physics;
 pub mod property;
+pub mod shifting;
 pub mod simulation;
 pub mod surface;
 pub mod thermal;

@@ -11,6 +11,7 @@ use crate::kernel::KernelKind;
 use crate::laser::Laser;
 use crate::losses::Losses;
 use crate::phase::PhaseChange;
+use crate::shifting::{Barrier, Shifting};
 use crate::surface::SurfacePhysics;
 
 pub use crate::property::Property;
@@ -53,6 +54,12 @@ pub struct Physics {
     pub losses: Option<Losses>,
     /// Melting and solidification, with the damping of Eq. (56) ([`crate::phase`]).
     pub phase: Option<PhaseChange>,
+    /// Particle shifting of Eqs. (49)-(53), once per step (Eq. 47) ([`crate::shifting`]).
+    #[serde(default)]
+    pub shifting: Option<Shifting>,
+    /// Barrier forces of Eqs. (54)-(55) ([`crate::shifting`]).
+    #[serde(default)]
+    pub barrier: Option<Barrier>,
     /// Time-step control (Eq. 48).
     pub time_step: TimeStepControl,
     /// Neighbour search settings.
@@ -81,6 +88,8 @@ impl Physics {
             laser: None,
             losses: None,
             phase: None,
+            shifting: None,
+            barrier: None,
             time_step: TimeStepControl::default(),
             neighbours: NeighbourSettings::default(),
             density_error_limit: None,

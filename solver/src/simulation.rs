@@ -40,6 +40,7 @@ use crate::monitor::{self, SimulationError};
 use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::{Kind, Particles, PermuteBuffers};
 use crate::physics::Physics;
+use crate::shifting::{self, Shift};
 use crate::surface::{DetectionSettings, SurfaceState};
 use crate::thermal::{self, EnergyBalance, EnthalpyStep, HeatState};
 use crate::with_kernel;
@@ -66,6 +67,13 @@ pub struct RunCounters {
     pub reorders: u64,
     /// How many steps each limit of Eq. (48) governed, in the order of [`DtLimit::ALL`].
     pub limit_counts: [u64; 5],
+    /// Pairs (counted from both ends) closer than the barrier's threshold, summed over every
+    /// evaluation of the rates (Eqs. 54-55).
+    pub barrier_pairs: u64,
+    /// Evaluations in which at least one pair was closer than the barrier's threshold.
+    pub barrier_evaluations: u64,
+    /// The largest shift of any particle in any step (m), Eqs. (49)-(53).
+    pub largest_shift: f64,
 }
 
 /// Wall-clock time spent in each phase of the step, accumulated over the run (a profile a
@@ -148,6 +156,8 @@ pub struct Simulation {
     mirrors: Vec<(u32, u32, f64)>,
     /// The index of every id (rebuilt with the list of fixed particles).
     index_of_id: Vec<u32>,
+    /// The shifts of the step (Eqs. 49-53), when shifting is on.
+    shifts: Vec<Shift>,
     last: Option<StepInfo>,
 }
 
@@ -199,8 +209,10 @@ impl Simulation {
             rho0: vec![0.0; n],
             rates: vec![Rates::default(); n],
             points: Vec::with_capacity(n),
-            surface: (physics.surface.is_some() || physics.losses.is_some())
-                .then(SurfaceState::default),
+            surface: (physics.surface.is_some()
+                || physics.losses.is_some()
+                || physics.shifting.is_some())
+            .then(SurfaceState::default),
             body_acc: if physics.surface.is_some() {
                 vec![Vec2::zeros(); n]
             } else {
@@ -210,6 +222,7 @@ impl Simulation {
             viscosity_points: Vec::new(),
             mirrors: Vec::new(),
             index_of_id: Vec::with_capacity(n),
+            shifts: Vec::new(),
             last: None,
             physics,
         };
@@ -420,7 +433,9 @@ impl Simulation {
         self.ensure_neighbours(false);
         self.evaluate_rates(t0, t0 + dt, true);
         let t = Instant::now();
+        self.compute_shifts();
         self.correct_and_finish(dt);
+        self.apply_shifts();
         self.phases.integrate += t.elapsed();
         self.change_phase();
 
@@ -623,7 +638,108 @@ impl Simulation {
         self.pack_records();
         self.pair_pass();
         self.surface_forces();
+        self.barrier_forces();
         self.heat_sources(t0, t1, book);
+    }
+
+    /// Eqs. (54)-(55): the barrier accelerations added to the fluid's, and the close pairs
+    /// counted.
+    fn barrier_forces(&mut self) {
+        let Some(b) = &self.physics.barrier else {
+            return;
+        };
+        let t = Instant::now();
+        self.body_acc.clear();
+        self.body_acc.resize(self.particles.len(), Vec2::zeros());
+        let close = shifting::barrier_accelerations(
+            b,
+            self.physics.dx,
+            self.physics.h(),
+            &self.particles,
+            &self.neighbours,
+            &mut self.body_acc,
+        );
+        if close > 0 {
+            self.counters.barrier_pairs += close as u64;
+            self.counters.barrier_evaluations += 1;
+            self.rates
+                .par_iter_mut()
+                .zip(self.body_acc.par_iter())
+                .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
+                .for_each(|(r, a)| r.acc += *a);
+        }
+        self.phases.fluid += t.elapsed();
+    }
+
+    /// Eqs. (49)-(53) at the state of the corrector's evaluation (t^{n+1/2}, Eq. 47), with the
+    /// surface set that evaluation detected.
+    fn compute_shifts(&mut self) {
+        let Some(settings) = &self.physics.shifting else {
+            return;
+        };
+        let class = &self
+            .surface
+            .as_ref()
+            .expect("shifting keeps a surface state")
+            .class;
+        with_kernel!(self.kernel, |k| {
+            shifting::shifts(
+                &k,
+                settings,
+                self.physics.dx,
+                self.physics.rho0,
+                &self.particles,
+                class,
+                &self.neighbours,
+                &mut self.shifts,
+            )
+        });
+    }
+
+    /// Eq. (47)'s dr added to the step end's positions (with the Taylor correction of density,
+    /// velocity and enthalpy), then the pressures, temperatures and the step's summary again.
+    fn apply_shifts(&mut self) {
+        let Some(settings) = &self.physics.shifting else {
+            return;
+        };
+        let largest = shifting::apply(settings, &mut self.particles, &self.shifts);
+        self.counters.largest_shift = self.counters.largest_shift.max(largest);
+        let (rho0, c0) = (self.physics.rho0, self.physics.c0);
+        let half_skin2 = self.half_skin2();
+        let p = &mut self.particles;
+        if let (Some(h), Some(e), Some(t)) = (&self.heat, &p.enthalpy, &mut p.temperature) {
+            for (i, s) in self.shifts.iter().enumerate() {
+                if s.dr != Vec2::zeros() {
+                    t[i] = h.curve.temperature(e[i]);
+                }
+            }
+        }
+        let (moved, summary) = p
+            .pos
+            .par_iter()
+            .zip(p.vel.par_iter())
+            .zip(p.rho.par_iter())
+            .zip(p.pressure.par_iter_mut())
+            .zip(p.kind.par_iter())
+            .zip(self.built_at.par_iter())
+            .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
+            .map(|(((((x, u), r), pr), k), b)| {
+                let mut s = StateSummary::EMPTY;
+                if *k == Kind::Fluid {
+                    *pr = fluid::pressure(*r, rho0, c0);
+                    s = StateSummary::of_fluid(*x, *u, *r, rho0);
+                }
+                (moved_too_far(*x, *b, half_skin2), s)
+            })
+            .reduce(
+                || (false, StateSummary::EMPTY),
+                |a, b| (a.0 | b.0, a.1.merge(b.1)),
+            );
+        let finite = self.summary.is_some_and(|s| s.finite);
+        let mut summary = summary;
+        summary.finite &= finite;
+        self.moved = Some(moved);
+        self.summary = Some(summary);
     }
 
     /// Boundary: the pressure, density and no-slip velocity of every fixed particle (wall or
@@ -727,7 +843,13 @@ impl Simulation {
         let physics = &self.physics;
         let default_detection = DetectionSettings::default();
         let detection = match &physics.surface {
-            Some(sp) if sp.needs_detection() || physics.losses.is_some() => Some(&sp.detection),
+            Some(sp)
+                if sp.needs_detection()
+                    || physics.losses.is_some()
+                    || physics.shifting.is_some() =>
+            {
+                Some(&sp.detection)
+            }
             Some(_) => None,
             None => Some(&default_detection),
         };

@@ -45,6 +45,10 @@ case_params! {
         h_over_dx: f64 = 1.5, "1", Allowed::closed(1.0, 3.0);
         /// Monaghan's tensile correction on or off.
         tensile_correction: bool = false, "-", Allowed::Any;
+        /// Particle shifting (Eqs. 49-53) and barrier forces (Eqs. 54-55): off, as measured in the README (alpha_s = 0.1 makes the column flow).
+        shifting: bool = false, "-", Allowed::Any;
+        /// alpha_s of Eq. (49) when shifting is on.
+        shifting_alpha: f64 = 0.001, "1", Allowed::closed(0.0, 1.0);
         /// Particles closer than this many smoothing lengths to the free surface or to a wall are left out of the interior pressure error.
         interior_margin_h: f64 = 2.0, "1", Allowed::non_negative();
     }
@@ -221,6 +225,13 @@ fn run_variant(
     physics.density_diffusion = (p.delta > 0.0).then_some(DensityDiffusion::hydrostatic(p.delta));
     physics.tensile_correction = p.tensile_correction.then(TensileCorrection::default);
     physics.density_error_limit = Some(0.05);
+    if p.shifting {
+        physics.shifting = Some(meltsph::shifting::Shifting {
+            alpha: p.shifting_alpha,
+            ..Default::default()
+        });
+        physics.barrier = Some(meltsph::shifting::Barrier::for_scene(physics.h(), p.c0));
+    }
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let n = sim.particles().len();
     let mut initial = vec![Vec2::zeros(); n];
