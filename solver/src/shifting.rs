@@ -75,7 +75,10 @@ impl Default for Shifting {
     /// - alpha_s = 0.1: the delta+-SPH form of Sun et al. (2017, the paper's ref. [32]) is
     ///   dr = -CFL Ma (2h)^2 sum (1 + chi) grad W V, i.e. alpha_s = 4 CFL Ma; with the paper's
     ///   acoustic CFL number 0.25 (Eq. 48) and the Mach number 0.1 of a weakly-compressible
-    ///   model at its design speed, alpha_s = 0.1.
+    ///   model at its design speed, alpha_s = 0.1. The Mach number is that of the flow: a
+    ///   column at rest shifted with 0.1 gains energy and flows, with 0.001 (the Mach number of
+    ///   its spurious currents) it stays at rest (hydrostatic README), so a scene sets alpha_s
+    ///   from its own speed.
     /// - alpha_1 = 1, alpha_2 = 2: on a lattice under a flat surface, eta (Eq. 53) is 0.568 one
     ///   spacing below the surface and 0.2145 two below (h = 1.5 dx, cubic spline; test
     ///   `xi_damps_the_first_layer_below_the_surface`), so the first layer keeps 76 % of its
