@@ -21,6 +21,7 @@ pub mod reference;
 pub mod report;
 pub mod run;
 pub mod scenes;
+pub mod shifted;
 pub mod size;
 pub mod slab;
 pub mod vtk;

@@ -61,3 +61,31 @@ pub fn second_moments(p: &Particles) -> (f64, f64, f64) {
     }
     (xx / m, yy / m, xy / m)
 }
+
+/// Particle disorder: the standard deviation of the nearest-neighbour distance over `dx`
+/// among fluid particles (each fluid particle's nearest other fluid particle; 0 on a regular
+/// lattice of spacing dx, about 0.1 for a lattice jittered by 0.1 dx). A particle with no
+/// fluid neighbour within 3 dx (a lone splash) has no nearest neighbour of the fluid's own
+/// spacing and is left out. The fluid's particles are searched with a cell list, so this
+/// costs one neighbour build; the sum runs in index order (deterministic).
+pub fn disorder(p: &Particles, dx: f64) -> f64 {
+    let pts: Vec<Vec2> = fluid(p).map(|i| p.pos[i]).collect();
+    let mut list = crate::neighbours::NeighbourList::default();
+    crate::neighbours::CellList::new().build(&pts, 3.0 * dx, &mut list);
+    let nearest: Vec<f64> = (0..pts.len())
+        .filter_map(|i| {
+            list.of(i)
+                .iter()
+                .filter(|&&j| j as usize != i)
+                .map(|&j| (pts[i] - pts[j as usize]).norm())
+                .min_by(f64::total_cmp)
+        })
+        .map(|d| d / dx)
+        .collect();
+    let n = nearest.len() as f64;
+    if nearest.len() < 2 {
+        return 0.0;
+    }
+    let mean = nearest.iter().sum::<f64>() / n;
+    (nearest.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / n).sqrt()
+}

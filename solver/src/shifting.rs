@@ -48,9 +48,12 @@ pub struct Shifting {
     pub alpha_2: f64,
     /// The largest shift of one step, over dx.
     pub max_shift_over_dx: f64,
-    /// Carry density, velocity and enthalpy to the new position (first-order Taylor
-    /// correction).
+    /// Carry density and enthalpy to the new position (first-order Taylor correction).
     pub taylor_correction: bool,
+    /// Carry the velocity too (with `taylor_correction`). Sun et al. (2019) do; it is not
+    /// momentum-conserving (sum m dr . grad u is not zero), and in the droplet collision it
+    /// gives the merged droplet a momentum of 0.5-5 % of M U0 (droplet-collision README).
+    pub carry_velocity: bool,
     /// The volume V_j of the concentration sum: m_j / rho0 (the reference volume, our
     /// default) or m_j / rho_j (Eq. 49 as printed).
     pub volume: ShiftVolume,
@@ -93,7 +96,21 @@ impl Default for Shifting {
             alpha_2: 2.0,
             max_shift_over_dx: 0.1,
             taylor_correction: true,
+            carry_velocity: false,
             volume: ShiftVolume::Reference,
+        }
+    }
+}
+
+impl Shifting {
+    /// The shifting of a flow of Mach number `mach` (its speed scale over c0): alpha_s =
+    /// 4 CFL Ma with the acoustic CFL number 0.25 of Eq. (48), i.e. alpha_s = Ma, the
+    /// delta+-SPH rule of Sun et al. (2017, the paper's ref. [32]; see [`Shifting::default`]);
+    /// the other constants as the default.
+    pub fn at_mach(mach: f64) -> Self {
+        Self {
+            alpha: 4.0 * 0.25 * mach,
+            ..Self::default()
         }
     }
 }
@@ -210,9 +227,32 @@ pub fn shifts<K: SphKernel>(
         });
 }
 
+impl Shift {
+    /// Eq. (47)'s dr added to one particle's position and, with the Taylor correction, its
+    /// density (and velocity, when `settings` carry it) carried along (phi + dr . grad phi).
+    /// The enthalpy follows in [`Shift::carry_enthalpy`], once the step has corrected it.
+    #[inline]
+    pub fn carry(&self, settings: &Shifting, x: &mut Vec2, u: &mut Vec2, rho: &mut f64) {
+        *x += self.dr;
+        if settings.taylor_correction {
+            *rho += self.grad_rho.dot(&self.dr);
+            if settings.carry_velocity {
+                *u += self.grad_u * self.dr;
+            }
+        }
+    }
+
+    /// The enthalpy carried to the shifted position, h + dr . grad h (Taylor correction).
+    #[inline]
+    pub fn carry_enthalpy(&self, e: &mut f64) {
+        *e += self.grad_h.dot(&self.dr);
+    }
+}
+
 /// Moves every particle by its shift (Eq. 47's dr) and, with the Taylor correction, carries
-/// its density, velocity and enthalpy along. Returns the largest shift (m). The caller updates
-/// what follows from them (pressure, temperature).
+/// its density, velocity and enthalpy along ([`Shift::carry`]). Returns the largest shift (m).
+/// The caller updates what follows from them (pressure, temperature); the time step does the
+/// same inside its step end.
 pub fn apply(settings: &Shifting, p: &mut Particles, shifts: &[Shift]) -> f64 {
     let taylor = settings.taylor_correction;
     let Particles {
@@ -229,13 +269,9 @@ pub fn apply(settings: &Shifting, p: &mut Particles, shifts: &[Shift]) -> f64 {
             continue;
         }
         largest = largest.max(s.dr.norm());
-        pos[i] += s.dr;
-        if taylor {
-            rho[i] += s.grad_rho.dot(&s.dr);
-            vel[i] += s.grad_u * s.dr;
-            if let Some(e) = enthalpy.as_deref_mut() {
-                e[i] += s.grad_h.dot(&s.dr);
-            }
+        s.carry(settings, &mut pos[i], &mut vel[i], &mut rho[i]);
+        if taylor && let Some(e) = enthalpy.as_deref_mut() {
+            s.carry_enthalpy(&mut e[i]);
         }
     }
     largest

@@ -435,7 +435,6 @@ impl Simulation {
         let t = Instant::now();
         self.compute_shifts();
         self.correct_and_finish(dt);
-        self.apply_shifts();
         self.phases.integrate += t.elapsed();
         self.change_phase();
 
@@ -696,52 +695,6 @@ impl Simulation {
         });
     }
 
-    /// Eq. (47)'s dr added to the step end's positions (with the Taylor correction of density,
-    /// velocity and enthalpy), then the pressures, temperatures and the step's summary again.
-    fn apply_shifts(&mut self) {
-        let Some(settings) = &self.physics.shifting else {
-            return;
-        };
-        let largest = shifting::apply(settings, &mut self.particles, &self.shifts);
-        self.counters.largest_shift = self.counters.largest_shift.max(largest);
-        let (rho0, c0) = (self.physics.rho0, self.physics.c0);
-        let half_skin2 = self.half_skin2();
-        let p = &mut self.particles;
-        if let (Some(h), Some(e), Some(t)) = (&self.heat, &p.enthalpy, &mut p.temperature) {
-            for (i, s) in self.shifts.iter().enumerate() {
-                if s.dr != Vec2::zeros() {
-                    t[i] = h.curve.temperature(e[i]);
-                }
-            }
-        }
-        let (moved, summary) = p
-            .pos
-            .par_iter()
-            .zip(p.vel.par_iter())
-            .zip(p.rho.par_iter())
-            .zip(p.pressure.par_iter_mut())
-            .zip(p.kind.par_iter())
-            .zip(self.built_at.par_iter())
-            .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
-            .map(|(((((x, u), r), pr), k), b)| {
-                let mut s = StateSummary::EMPTY;
-                if *k == Kind::Fluid {
-                    *pr = fluid::pressure(*r, rho0, c0);
-                    s = StateSummary::of_fluid(*x, *u, *r, rho0);
-                }
-                (moved_too_far(*x, *b, half_skin2), s)
-            })
-            .reduce(
-                || (false, StateSummary::EMPTY),
-                |a, b| (a.0 | b.0, a.1.merge(b.1)),
-            );
-        let finite = self.summary.is_some_and(|s| s.finite);
-        let mut summary = summary;
-        summary.finite &= finite;
-        self.moved = Some(moved);
-        self.summary = Some(summary);
-    }
-
     /// Boundary: the pressure, density and no-slip velocity of every fixed particle (wall or
     /// solid) extrapolated from the fluid (Adami et al. 2012).
     fn extrapolate_fixed(&mut self) {
@@ -957,16 +910,21 @@ impl Simulation {
 
     /// Corrector (Eq. 45) and step end (Eq. 46-47) in one loop: q^{n+1/2} = q^n + dt/2
     /// rate(q^{n+1/2}), positions moving with the corrected u^{n+1/2} plus XSPH, then
-    /// q^{n+1} = 2 q^{n+1/2} - q^n. Records, as reductions in the same loop, whether a particle
-    /// has moved too far from where the list was built, and the state's summary (finiteness,
-    /// lowest fluid density, largest density error) that the time step and the check after the
-    /// step read instead of passes of their own.
+    /// q^{n+1} = 2 q^{n+1/2} - q^n, then, with shifting on, Eq. (47)'s dr of the step and the
+    /// Taylor correction of density, velocity and enthalpy ([`shifting::Shift::carry`]).
+    /// Records, as reductions in the same loop, whether a particle has moved too far from
+    /// where the list was built, the state's summary (finiteness, lowest fluid density,
+    /// largest density error) that the time step and the check after the step read instead of
+    /// passes of their own, and the largest shift.
     fn correct_and_finish(&mut self, dt: f64) {
         let half = 0.5 * dt;
         let (rho0, c0) = (self.physics.rho0, self.physics.c0);
         let half_skin2 = self.half_skin2();
+        let shifting = self.physics.shifting.as_ref();
+        let taylor = shifting.is_some_and(|s| s.taylor_correction);
+        let shifts = shifting.map(|_| self.shifts.as_slice());
         let p = &mut self.particles;
-        let (moved, summary) = p
+        let (moved, summary, largest) = p
             .pos
             .par_iter_mut()
             .zip(p.vel.par_iter_mut())
@@ -981,9 +939,11 @@ impl Simulation {
                     .zip(self.rho0.par_iter()),
             )
             .zip(self.built_at.par_iter())
+            .enumerate()
             .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
-            .map(|(((((((x, u), r), pr), k), rt), ((x0, u0), r0)), b)| {
+            .map(|(i, (((((((x, u), r), pr), k), rt), ((x0, u0), r0)), b))| {
                 let mut s = StateSummary::EMPTY;
+                let mut shift = 0.0;
                 if *k == Kind::Fluid {
                     let u_half = *u0 + rt.acc * half;
                     let x_half = *x0 + (u_half + rt.xsph) * half;
@@ -991,22 +951,28 @@ impl Simulation {
                     *x = 2.0 * x_half - *x0;
                     *u = 2.0 * u_half - *u0;
                     *r = 2.0 * r_half - *r0;
+                    if let (Some(v), Some(settings)) = (shifts, shifting) {
+                        let sh = &v[i];
+                        sh.carry(settings, x, u, r);
+                        shift = sh.dr.norm();
+                    }
                     *pr = fluid::pressure(*r, rho0, c0);
                     s = StateSummary::of_fluid(*x, *u, *r, rho0);
                 }
-                (moved_too_far(*x, *b, half_skin2), s)
+                (moved_too_far(*x, *b, half_skin2), s, shift)
             })
             .reduce(
-                || (false, StateSummary::EMPTY),
-                |a, b| (a.0 | b.0, a.1.merge(b.1)),
+                || (false, StateSummary::EMPTY, 0.0f64),
+                |a, b| (a.0 | b.0, a.1.merge(b.1), a.2.max(b.2)),
             );
+        self.counters.largest_shift = self.counters.largest_shift.max(largest);
         let mut summary = summary;
         if let Some(h) = &mut self.heat {
             let step = EnthalpyStep {
                 curve: &h.curve,
                 rate: &h.rate,
             };
-            summary.finite &= step.correct(p, &h.h0, half);
+            summary.finite &= step.correct(p, &h.h0, half, shifts.filter(|_| taylor));
             let powers = h.powers;
             h.audit.add(&powers, dt);
         }

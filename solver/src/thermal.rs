@@ -51,6 +51,7 @@ use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};
 use crate::physics::Conduction;
 use crate::property::{Piece, Property};
+use crate::shifting::Shift;
 
 /// The specific enthalpy h(T) = int_0^T c_p(T') dT' (J/kg) of a heat capacity, and its inverse.
 ///
@@ -285,9 +286,17 @@ impl EnthalpyStep<'_> {
             });
     }
 
-    /// Corrector and step end (Eqs. 45-46): h^{n+1} = 2 (h^n + dt/2 H^{n+1/2}) - h^n and T from
-    /// it; returns whether every material temperature is finite.
-    pub fn correct(&self, p: &mut Particles, h0: &[f64], half_dt: f64) -> bool {
+    /// Corrector and step end (Eqs. 45-46): h^{n+1} = 2 (h^n + dt/2 H^{n+1/2}) - h^n, carried to
+    /// the shifted position by the Taylor correction when `shifts` are given
+    /// ([`Shift::carry_enthalpy`]), and T from it; returns whether every material temperature
+    /// is finite.
+    pub fn correct(
+        &self,
+        p: &mut Particles,
+        h0: &[f64],
+        half_dt: f64,
+        shifts: Option<&[Shift]>,
+    ) -> bool {
         let (temperature, enthalpy, kind) = fields(p);
         temperature
             .par_iter_mut()
@@ -295,13 +304,17 @@ impl EnthalpyStep<'_> {
             .zip(h0.par_iter())
             .zip(kind.par_iter())
             .zip(self.rate.par_iter())
+            .enumerate()
             .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
-            .map(|((((t, h), h0), k), r)| {
+            .map(|(i, ((((t, h), h0), k), r))| {
                 if !k.is_material() {
                     return true;
                 }
                 let h_half = *h0 + r * half_dt;
                 *h = 2.0 * h_half - *h0;
+                if let Some(s) = shifts {
+                    s[i].carry_enthalpy(h);
+                }
                 *t = self.curve.temperature(*h);
                 t.is_finite()
             })

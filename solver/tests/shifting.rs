@@ -243,11 +243,17 @@ fn the_taylor_correction_carries_a_linear_field_exactly() {
         p.vel[j] = u;
         p.enthalpy.as_mut().unwrap()[j] = h;
     }
-    let s = Shifting::default();
+    let s = Shifting {
+        carry_velocity: true,
+        ..Shifting::default()
+    };
     let (sh, class) = shifts_of(&p, &s);
     assert_eq!(class[e], SurfaceClass::Transitional);
     let mut q = p.clone();
     shifting::apply(&s, &mut q, &sh);
+    // Without carry_velocity (the default) the velocity stays the particle's own.
+    let mut kept = p.clone();
+    shifting::apply(&Shifting::default(), &mut kept, &sh);
     for j in [i, e] {
         assert!(sh[j].dr.norm() > 1e-4 * DX, "particle {j} was not shifted");
         let (r, u, h) = field(q.pos[j]);
@@ -255,6 +261,8 @@ fn the_taylor_correction_carries_a_linear_field_exactly() {
         assert!((q.vel[j] - u).norm() < 1e-12, "u {:?} vs {u:?}", q.vel[j]);
         let hj = q.enthalpy.as_ref().unwrap()[j];
         assert!((hj - h).abs() < 1e-9 * h.abs().max(1.0), "h {hj} vs {h}");
+        assert_eq!(kept.vel[j], p.vel[j]);
+        assert_eq!((kept.pos[j], kept.rho[j]), (q.pos[j], q.rho[j]));
     }
 }
 
@@ -328,7 +336,8 @@ fn jittered_box(shift: bool) -> Simulation {
     Simulation::new(p, ph).unwrap()
 }
 
-/// The standard deviation of the nearest-neighbour distance over dx among fluid particles.
+/// The standard deviation of the nearest-neighbour distance over dx among fluid particles, by
+/// brute force: the oracle of `observe::disorder`.
 fn disorder(p: &Particles) -> f64 {
     let fluid: Vec<Vec2> = (0..p.len())
         .filter(|&i| p.kind[i] == Kind::Fluid)
@@ -370,6 +379,16 @@ fn shifting_regularises_a_disordered_block_and_keeps_its_volume() {
         off.step().unwrap();
     }
     let (d_on, d_off) = (disorder(on.particles()), disorder(off.particles()));
+    for (oracle, p) in [(start, None), (d_on, Some(&on)), (d_off, Some(&off))] {
+        let observed = match p {
+            Some(s) => meltsph::observe::disorder(s.particles(), DX),
+            None => meltsph::observe::disorder(jittered_box(true).particles(), DX),
+        };
+        assert!(
+            (observed - oracle).abs() < 1e-12,
+            "observe::disorder {observed} against the brute-force {oracle}"
+        );
+    }
     assert!(start > 0.05, "the jitter: {start}");
     assert!(
         d_on < 0.5 * d_off && d_on < 0.25 * start,

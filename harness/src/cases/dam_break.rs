@@ -16,6 +16,7 @@ use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::report::{ReportSpec, Sweep};
 use crate::scenes::{drive, water_in_tank};
+use crate::shifted::{self, ShiftingRun};
 
 case_params! {
     /// Parameters of the dam break.
@@ -54,6 +55,12 @@ case_params! {
         max_shift: f64 = 0.35, "1", Allowed::non_negative();
         /// Stop when the density error passes this (a sanity limit: the impact on the far wall at T = 3 compresses the front by about u/c0 ~ 13 %).
         density_error_limit: f64 = 0.3, "1", Allowed::open_closed(0.0, 1.0);
+        /// Shifting variants (Eqs. 49-53, issue 13): at the scene's alpha_s, at half and at twice it.
+        shifting: Vec<ShiftingRun> = ShiftingRun::ALL.to_vec(), "-", Allowed::OneOf(ShiftingRun::NAMES);
+        /// Mach number of the flow that sets alpha_s = Ma (Sun et al. 2017): the largest speed sqrt(2 g 2a) = 2.4 m/s over c0 = 20 m/s at the defaults.
+        shifting_mach: f64 = 0.12, "1", Allowed::open_closed(0.0, 1.0);
+        /// Barrier forces (Eqs. 54-55) with the shifting variants.
+        shifting_barrier: bool = false, "-", Allowed::Any;
     }
 }
 
@@ -172,8 +179,20 @@ pub fn scene(p: &DamBreakParams) -> (meltsph::Particles, Physics) {
     (particles, physics)
 }
 
+/// The variant without shifting.
+const BASE: &str = "delta-sph";
+
+/// One run of the dam break: its rows, its front curve (T, Z/a), the best delay against
+/// Martin & Moyce and the pressure snapshots at T = 1, 2, 3.
+struct Outcome {
+    metrics: Vec<MetricRow>,
+    stats: RunStats,
+    curve: Vec<(f64, f64)>,
+    best_shift: f64,
+    snapshots: Vec<(f64, f64, meltsph::Particles)>,
+}
+
 fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
-    let variant = "delta-sph";
     let a = p.a;
     let mm = ctx
         .reference
@@ -183,11 +202,170 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
         .reference
         .table("koshizuka-oka-1996.csv")?
         .points("t_star", "z_over_a")?;
+    let mut ts = TimeSeries::new(&[
+        "kinetic_energy_J_per_m",
+        "max_density_error_rel",
+        "front_position_m",
+        "t_star_1",
+        "front_z_over_a_1",
+    ]);
+    let mut out = CaseOutput::default();
+    let base = run_variant(p, None, &mm, &ko, ctx, &mut ts)?;
+    let mut shifted_runs = Vec::new();
+    for &run in &p.shifting {
+        if let Some(o) = out.keep_going(run_variant(p, Some(run), &mm, &ko, ctx, &mut ts))? {
+            shifted_runs.push((run, o));
+        }
+    }
+    let of = |r: ShiftingRun| shifted_runs.iter().find(|(k, _)| *k == r).map(|(_, o)| o);
+    let mut changes = Vec::new();
+    if let Some(on) = of(ShiftingRun::Nominal) {
+        // The surge front against the run without shifting: the largest |dZ| / Z over the
+        // compared range of T (the front gates' measure), and the volume.
+        changes.push(MetricRow::info(
+            ShiftingRun::Nominal.variant(BASE),
+            "front_change",
+            front_change(&on.curve, &base.curve, p.t_star_min, p.t_star_max),
+            "1",
+        ));
+        changes.extend(shifted::change_rows(
+            &on.metrics,
+            &base.metrics,
+            &["volume"],
+            true,
+        ));
+        for r in [ShiftingRun::Half, ShiftingRun::Double] {
+            if let Some(o) = of(r) {
+                changes.extend(shifted::change_rows(&o.metrics, &on.metrics, GATED, false));
+            }
+        }
+    }
 
-    let (particles, physics) = scene(p);
+    let mut plots = Vec::new();
+    let mut chart = LineChart::new(
+        format!("Dam break surge front (a = {a} m, dx = a/{:.0})", a / p.dx),
+        "T = t sqrt(2g/a) (1)",
+        "Z / a (1)",
+    );
+    chart.x_range = Some((0.0, p.end_time * t_scale(p) + 0.05));
+    chart.y_range = Some((0.9, 4.1));
+    chart.legend = Legend::UpperLeft;
+    chart.add(Series::new(
+        "SPH (this code)",
+        base.curve.clone(),
+        Mark::Line,
+    ));
+    chart.add(
+        Series::new(
+            format!(
+                "SPH delayed by {:.3} (best fit to Martin & Moyce)",
+                base.best_shift
+            ),
+            base.curve
+                .iter()
+                .map(|&(t, z)| (t + base.best_shift, z))
+                .collect(),
+            Mark::Dashed,
+        )
+        .color(plotters::style::RGBColor(240, 170, 120)),
+    );
+    if let Some(on) = of(ShiftingRun::Nominal) {
+        chart.add(Series::new(
+            "SPH with shifting (Eqs. 49-53)",
+            on.curve.clone(),
+            Mark::Dashed,
+        ));
+    }
+    chart.add(Series::new(
+        "Martin & Moyce (1952), experiment",
+        mm.clone(),
+        Mark::Circles,
+    ));
+    chart.add(Series::new(
+        "Koshizuka & Oka (1996), experiment",
+        ko.clone(),
+        Mark::Triangles,
+    ));
+    chart.save(&ctx.out.join("surge_front.png"))?;
+    plots.push("surge_front.png".to_string());
+
+    for (tstar, t, snap) in &base.snapshots {
+        let name = format!("pressure_T{tstar:.0}.png");
+        let map = ParticleMap {
+            title: format!("Pressure at T = {tstar:.1} (t = {t:.4} s)"),
+            field_label: "p (Pa)".into(),
+            particles: (0..snap.len())
+                .filter(|&i| snap.kind[i] == Kind::Fluid)
+                .map(|i| ((snap.pos[i].x, snap.pos[i].y), snap.pressure[i]))
+                .collect(),
+            walls: (0..snap.len())
+                .filter(|&i| snap.kind[i] == Kind::Wall)
+                .map(|i| (snap.pos[i].x, snap.pos[i].y))
+                .collect(),
+            range: Some((0.0, 2.0 * p.rho0 * p.gravity * a)),
+            length_unit: (1.0, "m"),
+            radius: if a / p.dx > 60.0 { 1 } else { 2 },
+        };
+        map.save(&ctx.out.join(&name))?;
+        plots.push(name);
+    }
+
+    out.metrics.extend(base.metrics);
+    out.runs.push(base.stats);
+    for (_, o) in shifted_runs {
+        out.metrics.extend(o.metrics);
+        out.runs.push(o.stats);
+    }
+    out.metrics.extend(changes);
+    out.timeseries = ts;
+    out.plots = plots;
+    Ok(out)
+}
+
+/// The metrics gates.json gates: their change between alpha_s and half or twice it is gated at
+/// a quarter of the threshold (issue 13).
+const GATED: &[&str] = &[
+    "front_lead_vs_koshizuka_oka",
+    "front_error_vs_martin_moyce_shifted",
+];
+
+/// The largest |Z_a - Z_b| / Z_b of two front curves (T, Z/a) over `t_min <= T <= t_max`
+/// (relative, as the front errors of [`compare`]), at the samples of `a` (`b` interpolated
+/// linearly; the two share the output times).
+fn front_change(a: &[(f64, f64)], b: &[(f64, f64)], t_min: f64, t_max: f64) -> f64 {
+    a.iter()
+        .filter(|(t, _)| *t >= t_min && *t <= t_max)
+        .filter_map(|&(t, z)| interpolate(b, t).map(|zb| (z - zb).abs() / zb))
+        .fold(0.0, f64::max)
+}
+
+/// T = t sqrt(2 g / a) per second.
+fn t_scale(p: &DamBreakParams) -> f64 {
+    (2.0 * p.gravity / p.a).sqrt()
+}
+
+fn run_variant(
+    p: &DamBreakParams,
+    shifting: Option<ShiftingRun>,
+    mm: &[(f64, f64)],
+    ko: &[(f64, f64)],
+    ctx: &mut RunContext,
+    ts: &mut TimeSeries,
+) -> Result<Outcome, CaseError> {
+    let variant = match shifting {
+        Some(run) => run.variant(BASE),
+        None => BASE.to_string(),
+    };
+    let variant = variant.as_str();
+    let a = p.a;
+    let (particles, mut physics) = scene(p);
+    if let Some(run) = shifting {
+        run.switch_on(&mut physics, p.shifting_mach, p.shifting_barrier);
+    }
+    let v0 = observe::fluid_volume(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
 
-    let t_scale = (2.0 * p.gravity / a).sqrt();
+    let t_scale = t_scale(p);
     let front = |s: &Simulation| {
         let sp = s.particles();
         (0..sp.len())
@@ -196,13 +374,6 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
             .fold(f64::NEG_INFINITY, f64::max)
             + 0.5 * p.dx
     };
-    let mut ts = TimeSeries::new(&[
-        "kinetic_energy_J_per_m",
-        "max_density_error_rel",
-        "front_position_m",
-        "t_star_1",
-        "front_z_over_a_1",
-    ]);
     let mut snapshots = Vec::new();
     let snap_times = [1.0, 2.0, 3.0];
     let (steps, wall) = drive(&mut sim, variant, p.end_time, p.output_dt, ctx, |s| {
@@ -230,9 +401,14 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
         }
     })?;
 
-    let sim_curve: Vec<(f64, f64)> = ts.rows.iter().map(|r| (r.2[3], r.2[4])).collect();
-    let ko_cmp = compare(&sim_curve, &ko, p.t_star_min, p.t_star_max, 0.0);
-    let mm_cmp = compare(&sim_curve, &mm, p.t_star_min, p.t_star_max, 0.0);
+    let sim_curve: Vec<(f64, f64)> = ts
+        .rows
+        .iter()
+        .filter(|r| r.1 == variant)
+        .map(|r| (r.2[3], r.2[4]))
+        .collect();
+    let ko_cmp = compare(&sim_curve, ko, p.t_star_min, p.t_star_max, 0.0);
+    let mm_cmp = compare(&sim_curve, mm, p.t_star_min, p.t_star_max, 0.0);
     // Best delay of the simulation against Martin & Moyce, on a grid of 0.005 in T.
     let nshift = (p.max_shift / 0.005).round() as usize;
     let (best_shift, err_mm_shifted) = (0..=nshift)
@@ -240,7 +416,7 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
             let s = k as f64 * 0.005;
             (
                 s,
-                compare(&sim_curve, &mm, p.t_star_min, p.t_star_max, s).error,
+                compare(&sim_curve, mm, p.t_star_min, p.t_star_max, s).error,
             )
         })
         .fold(
@@ -282,6 +458,7 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
             observe::max_density_error(sp, p.rho0),
             "1",
         ),
+        MetricRow::info(variant, "disorder", observe::disorder(sp, p.dx), "1"),
         MetricRow::info(
             variant,
             "fluid_outside_tank",
@@ -289,78 +466,22 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
             "1",
         ),
     ];
-
-    let mut plots = Vec::new();
-    let mut chart = LineChart::new(
-        format!("Dam break surge front (a = {a} m, dx = a/{:.0})", a / p.dx),
-        "T = t sqrt(2g/a) (1)",
-        "Z / a (1)",
-    );
-    chart.x_range = Some((0.0, p.end_time * t_scale + 0.05));
-    chart.y_range = Some((0.9, 4.1));
-    chart.legend = Legend::UpperLeft;
-    chart.add(Series::new(
-        "SPH (this code)",
-        sim_curve.clone(),
-        Mark::Line,
-    ));
-    chart.add(
-        Series::new(
-            format!("SPH delayed by {best_shift:.3} (best fit to Martin & Moyce)"),
-            sim_curve
-                .iter()
-                .map(|&(t, z)| (t + best_shift, z))
-                .collect(),
-            Mark::Dashed,
-        )
-        .color(plotters::style::RGBColor(240, 170, 120)),
-    );
-    chart.add(Series::new(
-        "Martin & Moyce (1952), experiment",
-        mm.clone(),
-        Mark::Circles,
-    ));
-    chart.add(Series::new(
-        "Koshizuka & Oka (1996), experiment",
-        ko.clone(),
-        Mark::Triangles,
-    ));
-    chart.save(&ctx.out.join("surge_front.png"))?;
-    plots.push("surge_front.png".to_string());
-
-    for (tstar, t, snap) in &snapshots {
-        let name = format!("pressure_T{tstar:.0}.png");
-        let map = ParticleMap {
-            title: format!("Pressure at T = {tstar:.1} (t = {t:.4} s)"),
-            field_label: "p (Pa)".into(),
-            particles: (0..snap.len())
-                .filter(|&i| snap.kind[i] == Kind::Fluid)
-                .map(|i| ((snap.pos[i].x, snap.pos[i].y), snap.pressure[i]))
-                .collect(),
-            walls: (0..snap.len())
-                .filter(|&i| snap.kind[i] == Kind::Wall)
-                .map(|i| (snap.pos[i].x, snap.pos[i].y))
-                .collect(),
-            range: Some((0.0, 2.0 * p.rho0 * p.gravity * a)),
-            length_unit: (1.0, "m"),
-            radius: if a / p.dx > 60.0 { 1 } else { 2 },
-        };
-        map.save(&ctx.out.join(&name))?;
-        plots.push(name);
+    let mut metrics = metrics;
+    metrics.extend(shifted::volume_rows(variant, sp, v0));
+    if shifting.is_some() {
+        metrics.extend(shifted::counter_rows(variant, &sim, p.dx));
     }
-
-    Ok(CaseOutput {
+    Ok(Outcome {
         metrics,
-        timeseries: ts,
-        runs: vec![RunStats {
+        stats: RunStats {
             variant: variant.into(),
             particles: sp.len(),
             steps,
             wall_time: wall,
-        }],
-        plots,
-        tables: Vec::new(),
-        notes: Vec::new(),
+        },
+        curve: sim_curve,
+        best_shift,
+        snapshots,
     })
 }
 

@@ -29,6 +29,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::scenes::{DeltaChoice, drive_custom, surface_fields};
+use crate::shifted::{self, ShiftingRun};
 
 case_params! {
     /// Parameters of the collision (defaults: Table 2 of the paper).
@@ -65,6 +66,14 @@ case_params! {
         equilibrium_deformation: f64 = 0.05, "1", Allowed::open_closed(0.0, 1.0);
         /// Stop when the relative density error passes this.
         density_error_limit: f64 = 0.1, "1", Allowed::open_closed(0.0, 1.0);
+        /// Shifting variants (Eqs. 49-53, issue 13) of `shifting_scheme`: at the scene's alpha_s, at half and at twice it.
+        shifting: Vec<ShiftingRun> = ShiftingRun::ALL.to_vec(), "-", Allowed::OneOf(ShiftingRun::NAMES);
+        /// The curvature scheme of the shifting variants (the paper's).
+        shifting_scheme: CurvatureScheme = CurvatureScheme::Geometric, "-", Allowed::OneOf(CurvatureScheme::NAMES);
+        /// Mach number of the flow that sets alpha_s = Ma (Sun et al. 2017): the largest initial speed 2 U0 = 2 m/s over c0 = 50 m/s at the defaults.
+        shifting_mach: f64 = 0.04, "1", Allowed::open_closed(0.0, 1.0);
+        /// Barrier forces (Eqs. 54-55) with the shifting variants (off: see square-droplet's README).
+        shifting_barrier: bool = false, "-", Allowed::Any;
     }
 }
 
@@ -225,8 +234,35 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
     let mut out = CaseOutput::default();
     let mut outcomes = Vec::new();
     for &scheme in &p.schemes {
-        if let Some(o) = out.keep_going(run_scheme(p, scheme, &paper, ctx, &mut ts))? {
-            outcomes.push((scheme, o));
+        if let Some(o) = out.keep_going(run_scheme(p, scheme, None, &paper, ctx, &mut ts))? {
+            outcomes.push((scheme.name().to_string(), o));
+        }
+    }
+    let base = p.shifting_scheme.name();
+    for &run in &p.shifting {
+        let o = run_scheme(p, p.shifting_scheme, Some(run), &paper, ctx, &mut ts);
+        if let Some(o) = out.keep_going(o)? {
+            outcomes.push((run.variant(base), o));
+        }
+    }
+    let rows_of = |v: &str| {
+        outcomes
+            .iter()
+            .find(|(n, _)| n == v)
+            .map(|(_, o)| o.metrics.clone())
+    };
+    let mut changes = Vec::new();
+    let nominal = rows_of(&ShiftingRun::Nominal.variant(base));
+    if let (Some(off), Some(on)) = (rows_of(base), &nominal) {
+        // The free surface (the merged radius) and the volume against the run without shifting.
+        changes.extend(shifted::change_rows(on, &off, &["radius_mm"], false));
+        changes.extend(shifted::change_rows(on, &off, &["volume"], true));
+    }
+    if let Some(nominal) = &nominal {
+        for run in [ShiftingRun::Half, ShiftingRun::Double] {
+            if let Some(rows) = rows_of(&run.variant(base)) {
+                changes.extend(shifted::change_rows(&rows, nominal, GATED, false));
+            }
         }
     }
     let mut plots = Vec::new();
@@ -250,37 +286,37 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
         "(Ixx - Iyy) / (Ixx + Iyy) (1)",
     );
     signed.legend = Legend::UpperRight;
-    for (scheme, o) in &outcomes {
+    for (variant, o) in &outcomes {
         ke.add(Series::new(
-            scheme.name(),
-            ts.series(scheme.name(), "kinetic_energy_J_per_m"),
+            variant.as_str(),
+            ts.series(variant, "kinetic_energy_J_per_m"),
             Mark::Line,
         ));
         def.add(Series::new(
-            scheme.name(),
-            ts.series(scheme.name(), "deformation_1"),
+            variant.as_str(),
+            ts.series(variant, "deformation_1"),
             Mark::Line,
         ));
         signed.add(Series::new(
-            scheme.name(),
-            ts.series(scheme.name(), "signed_deformation_1"),
+            variant.as_str(),
+            ts.series(variant, "signed_deformation_1"),
             Mark::Line,
         ));
         if let Some(m) = &o.oscillation {
             signed.add(
                 Series::new(
-                    format!("{}: extrema measured", scheme.name()),
+                    format!("{variant}: extrema measured"),
                     m.extrema.clone(),
                     Mark::Circles,
                 )
-                .color(crate::plot::color_for(scheme.name())),
+                .color(crate::plot::color_for(variant)),
             );
         }
     }
     // Linear theory from the first extremum of the first scheme that has one.
     if let Some((scheme, (t1, y1), mode)) = outcomes.iter().find_map(|(s, o)| {
         let m = o.oscillation.as_ref()?;
-        Some((*s, m.extrema[0], o.theory?))
+        Some((s.as_str(), m.extrema[0], o.theory?))
     }) {
         let n = 200;
         let curve = |envelope: bool| -> Vec<(f64, f64)> {
@@ -297,7 +333,7 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
             "linear theory (period {:.2} ms, damping {:.1} 1/s), from the first extremum of {}",
             mode.period * 1e3,
             mode.damping,
-            scheme.name()
+            scheme
         );
         signed.add(Series::new(label.clone(), curve(false), Mark::Dashed));
         def.add(Series::new(label, curve(true), Mark::Dashed));
@@ -316,13 +352,13 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
     plots.push("kinetic_energy.png".to_string());
     plots.push("deformation.png".to_string());
     plots.push("oscillation.png".to_string());
-    for (scheme, o) in &outcomes {
-        let name = format!("merged_{}.png", scheme.name());
+    let half_double = [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(base));
+    for (variant, o) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
+        let name = format!("merged_{variant}.png");
         let s = &o.state;
         let map = ParticleMap {
             title: format!(
-                "Merged droplet, {} scheme, t = {:.0} ms (speed)",
-                scheme.name(),
+                "Merged droplet, {variant}, t = {:.0} ms (speed)",
                 p.end_time * 1e3
             ),
             field_label: "|u| (m/s)".into(),
@@ -344,17 +380,33 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
         out.metrics.extend(o.metrics);
         out.runs.push(o.stats);
     }
+    out.metrics.extend(changes);
     Ok(out)
 }
+
+/// The metrics gates.json gates for every scheme: their change between alpha_s and half or
+/// twice it is gated at a quarter of the threshold (issue 13).
+const GATED: &[&str] = &[
+    "radius_mm",
+    "equilibrium_time_ms",
+    "oscillation_period_ratio",
+    "damping_rate_ratio",
+    "momentum_drift",
+];
 
 fn run_scheme(
     p: &DropletCollisionParams,
     scheme: CurvatureScheme,
+    shifting: Option<ShiftingRun>,
     paper: &PaperNumbers,
     ctx: &mut RunContext,
     ts: &mut TimeSeries,
 ) -> Result<Outcome, CaseError> {
-    let variant = scheme.name();
+    let variant = match shifting {
+        Some(run) => run.variant(scheme.name()),
+        None => scheme.name().to_string(),
+    };
+    let variant = variant.as_str();
     let mut particles = Particles::new();
     // Centres at +-(r0 + dx/2): the nearest particles of the two lattice discs are one spacing apart.
     let offset = p.r0 + 0.5 * p.dx;
@@ -365,7 +417,11 @@ fn run_scheme(
             particles.push(Kind::Fluid, x, v, p.rho0, p.rho0 * p.dx * p.dx);
         }
     }
-    let physics = droplet_fluid_of!(p).physics(p.dx, scheme);
+    let mut physics = droplet_fluid_of!(p).physics(p.dx, scheme);
+    if let Some(run) = shifting {
+        run.switch_on(&mut physics, p.shifting_mach, p.shifting_barrier);
+    }
+    let v0 = observe::fluid_volume(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let mass = observe::fluid_mass(sim.particles());
     // The largest density error of the run and when it occurs, read before every step and at
@@ -461,8 +517,14 @@ fn run_scheme(
         MetricRow::info(variant, "momentum_drift", momentum, "1"),
         MetricRow::info(variant, "final_deformation", deformation(&sp).1, "1"),
         MetricRow::info(variant, "max_density_error", density_peak.error, "1"),
+        MetricRow::info(variant, "disorder", observe::disorder(&sp, p.dx), "1"),
         MetricRow::info(variant, "max_density_error_time", density_peak.time, "s"),
     ];
+    let mut metrics = metrics;
+    metrics.extend(shifted::volume_rows(variant, &sp, v0));
+    if shifting.is_some() {
+        metrics.extend(shifted::counter_rows(variant, &sim, p.dx));
+    }
     Ok(Outcome {
         metrics,
         stats: RunStats {

@@ -267,6 +267,7 @@ fn run_scheme(
             "J/m",
         ),
         MetricRow::info(variant, "max_density_error", density_peak.error, "1"),
+        MetricRow::info(variant, "disorder", observe::disorder(sp, p.dx), "1"),
         MetricRow::info(variant, "max_density_error_time", density_peak.time, "s"),
     ];
     Ok((

@@ -366,6 +366,7 @@ fn run_variant(
             observe::max_density_error(&sp, p.rho0),
             "1",
         ),
+        MetricRow::info(variant, "disorder", observe::disorder(&sp, p.dx), "1"),
     ];
     let mean_profile = (0..n)
         .filter(|&id| kinds_by_id[id] == Kind::Fluid)

@@ -574,6 +574,7 @@ fn run_variant(
             "1",
         ),
         MetricRow::info(variant, "max_density_error", density_peak.error, "1"),
+        MetricRow::info(variant, "disorder", observe::disorder(&sp, p.dx), "1"),
     ];
     Ok(VariantResult {
         metrics,

@@ -21,6 +21,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::scenes::{DeltaChoice, drive_with_fields, surface_fields};
+use crate::shifted::{self, ShiftingRun};
 
 /// The initial shape of the droplet.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -73,6 +74,14 @@ case_params! {
         schemes: Vec<CurvatureScheme> = CurvatureScheme::ALL.to_vec(), "-", Allowed::OneOf(CurvatureScheme::NAMES);
         /// Stop when the relative density error passes this.
         density_error_limit: f64 = 0.05, "1", Allowed::open_closed(0.0, 1.0);
+        /// Shifting variants (Eqs. 49-53, issue 13) of each of `shifting_schemes`: at the scene's alpha_s, at half and at twice it.
+        shifting: Vec<ShiftingRun> = ShiftingRun::ALL.to_vec(), "-", Allowed::OneOf(ShiftingRun::NAMES);
+        /// The curvature schemes of the shifting variants (the paper's, and our unbiased one: README).
+        shifting_schemes: Vec<CurvatureScheme> = vec![CurvatureScheme::Geometric, CurvatureScheme::GeometricFit], "-", Allowed::OneOf(CurvatureScheme::NAMES);
+        /// Mach number of the flow that sets alpha_s = Ma (Sun et al. 2017): the capillary speed sqrt(sigma / (rho0 R_eq)) = 0.094 m/s over c0 = 2 m/s at the defaults.
+        shifting_mach: f64 = 0.047, "1", Allowed::open_closed(0.0, 1.0);
+        /// Barrier forces (Eqs. 54-55) with the shifting variants: off, as measured in the README (the droplet's particles settle with nearest neighbours at 0.83-0.9 dx, so the barrier of r_b* = 0.9 dx acts on half of them and carries part of the Laplace pressure).
+        shifting_barrier: bool = false, "-", Allowed::Any;
     }
 }
 
@@ -156,8 +165,49 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     let mut outcomes = Vec::new();
     for &scheme in &p.schemes {
         // A scheme that makes the droplet blow up is a result, not a harness failure.
-        if let Some(o) = out.keep_going(run_scheme(p, scheme, ctx, &mut ts))? {
-            outcomes.push((scheme, o));
+        if let Some(o) = out.keep_going(run_scheme(p, scheme, None, ctx, &mut ts))? {
+            outcomes.push((scheme.name().to_string(), o));
+        }
+    }
+    for &scheme in &p.shifting_schemes {
+        for &run in &p.shifting {
+            let o = run_scheme(p, scheme, Some(run), ctx, &mut ts);
+            if let Some(o) = out.keep_going(o)? {
+                outcomes.push((run.variant(scheme.name()), o));
+            }
+        }
+    }
+    // Shifting against the run it changes (the free surface and the pressure), and half and
+    // twice alpha_s against the nominal alpha_s (the gated metric).
+    let rows_of = |v: &str| {
+        outcomes
+            .iter()
+            .find(|(n, _)| n == v)
+            .map(|(_, o)| o.metrics.clone())
+    };
+    let mut changes = Vec::new();
+    for base in p.shifting_schemes.iter().map(|s| s.name()) {
+        if let (Some(off), Some(on)) = (rows_of(base), rows_of(&ShiftingRun::Nominal.variant(base)))
+        {
+            changes.extend(shifted::change_rows(
+                &on,
+                &off,
+                &["area_radius", "moment_radius", "volume"],
+                true,
+            ));
+            changes.extend(shifted::change_rows(&on, &off, &["pressure_error"], false));
+        }
+        if let Some(nominal) = rows_of(&ShiftingRun::Nominal.variant(base)) {
+            for run in [ShiftingRun::Half, ShiftingRun::Double] {
+                if let Some(rows) = rows_of(&run.variant(base)) {
+                    changes.extend(shifted::change_rows(
+                        &rows,
+                        &nominal,
+                        &["pressure_error"],
+                        false,
+                    ));
+                }
+            }
         }
     }
     let p_ref = p.sigma / r_eq;
@@ -180,7 +230,7 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
             .filter(|&i| o.state.kind[i] == Kind::Fluid)
             .map(|i| ((o.state.pos[i] - c).norm() / r_eq, o.state.pressure[i]))
             .collect();
-        chart.add(Series::new(scheme.name(), pts, Mark::Dots));
+        chart.add(Series::new(scheme.as_str(), pts, Mark::Dots));
     }
     chart.add(Series::new(
         "analytic sigma / R_eq (Eq. 57)",
@@ -197,24 +247,26 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     );
     ke.y_log = true;
     ke.legend = Legend::UpperRight;
-    for (scheme, _) in &outcomes {
+    for (variant, _) in &outcomes {
         ke.add(Series::new(
-            scheme.name(),
-            ts.series(scheme.name(), "kinetic_energy_J_per_m"),
+            variant.as_str(),
+            ts.series(variant, "kinetic_energy_J_per_m"),
             Mark::Line,
         ));
     }
     ke.save(&ctx.out.join("kinetic_energy.png"))?;
     plots.push("kinetic_energy.png".to_string());
 
-    for (scheme, o) in &outcomes {
-        let name = format!("pressure_{}.png", scheme.name());
+    // A map per scheme and of the nominal shifting variant (half and twice alpha_s look the same).
+    let half_double: Vec<String> = p
+        .shifting_schemes
+        .iter()
+        .flat_map(|s| [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(s.name())))
+        .collect();
+    for (variant, o) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
+        let name = format!("pressure_{variant}.png");
         let map = ParticleMap {
-            title: format!(
-                "Pressure, {} scheme, t = {:.0} ms",
-                scheme.name(),
-                p.end_time * 1e3
-            ),
+            title: format!("Pressure, {variant}, t = {:.0} ms", p.end_time * 1e3),
             field_label: "p (Pa)".into(),
             particles: (0..o.state.len())
                 .filter(|&i| o.state.kind[i] == Kind::Fluid)
@@ -234,6 +286,7 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
         out.metrics.extend(o.metrics);
         out.runs.push(o.stats);
     }
+    out.metrics.extend(changes);
     Ok(out)
 }
 
@@ -261,11 +314,20 @@ pub fn scene(p: &SquareDropletParams, scheme: CurvatureScheme) -> (Particles, Ph
 fn run_scheme(
     p: &SquareDropletParams,
     scheme: CurvatureScheme,
+    shifting: Option<ShiftingRun>,
     ctx: &mut RunContext,
     ts: &mut TimeSeries,
 ) -> Result<Outcome, CaseError> {
-    let variant = scheme.name();
-    let (particles, physics) = scene(p, scheme);
+    let variant = match shifting {
+        Some(run) => run.variant(scheme.name()),
+        None => scheme.name().to_string(),
+    };
+    let variant = variant.as_str();
+    let (particles, mut physics) = scene(p, scheme);
+    if let Some(run) = shifting {
+        run.switch_on(&mut physics, p.shifting_mach, p.shifting_barrier);
+    }
+    let v0 = observe::fluid_volume(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let (steps, wall) = drive_with_fields(
         &mut sim,
@@ -297,6 +359,7 @@ fn run_scheme(
         },
     )?;
     let sp = sim.particles().clone();
+    let counters = shifting.map(|_| shifted::counter_rows(variant, &sim, p.dx));
     let fluid: Vec<usize> = (0..sp.len())
         .filter(|&i| sp.kind[i] == Kind::Fluid)
         .collect();
@@ -331,6 +394,7 @@ fn run_scheme(
             observe::max_density_error(&sp, p.rho0),
             "1",
         ),
+        MetricRow::info(variant, "disorder", observe::disorder(&sp, p.dx), "1"),
         MetricRow::info(
             variant,
             "kinetic_energy_final",
@@ -339,7 +403,13 @@ fn run_scheme(
         ),
         MetricRow::info(variant, "circularity_ixx_over_iyy", ixx / iyy, "1").with_reference(1.0),
         MetricRow::info(variant, "area_radius", r_area, "m"),
+        // The radius of the uniform disc of the same second moments, sqrt(2 (Ixx + Iyy)): where
+        // the particles are, not what their densities say (the free surface's position).
+        MetricRow::info(variant, "moment_radius", (2.0 * (ixx + iyy)).sqrt(), "m"),
     ];
+    let mut metrics = metrics;
+    metrics.extend(shifted::volume_rows(variant, &sp, v0));
+    metrics.extend(counters.into_iter().flatten());
     Ok(Outcome {
         metrics,
         stats: RunStats {
