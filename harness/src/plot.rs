@@ -541,7 +541,11 @@ pub const PALETTE: [RGBColor; 7] = [
 /// Fixed colours for the schemes and the references, by name prefix.
 pub fn color_for(label: &str) -> RGBColor {
     let l = label.to_lowercase();
-    let table: [(&str, RGBColor); 18] = [
+    let table: [(&str, RGBColor); 21] = [
+        // Shifting variants (issue 13): a darker shade of their scheme's colour.
+        ("shifting-off", RGBColor(120, 120, 120)),
+        ("geometric-fit-shifting", RGBColor(0, 80, 45)),
+        ("shifting", RGBColor(120, 45, 0)),
         ("wendland", RGBColor(0, 114, 178)),
         ("cubic", RGBColor(213, 94, 0)),
         ("geometric-fit", RGBColor(0, 150, 90)),

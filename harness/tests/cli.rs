@@ -109,6 +109,7 @@ const HUGE: &[(&str, &[&str])] = &[
     ("square-droplet", &["dx=1e-8"]),
     ("droplet-collision", &["dx=1e-8"]),
     ("droplet-drift", &["dx=1e-8"]),
+    ("shifting-stress", &["dx=1e-8"]),
     ("gradient-linear", &["x_max=1"]),
     ("gradient-gaussian", &["depth=1"]),
     ("gradient-surface-gaussian", &["dx=1e-9"]),

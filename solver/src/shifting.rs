@@ -129,11 +129,21 @@ pub struct Shift {
     pub grad_h: Vec2,
 }
 
-/// Eq. (52): the unit vector across the free surface at a transitional particle, from the
-/// surface neighbours' r_ij / |r_ij|^3; `None` when they cancel.
-pub fn surface_direction(rf: Vec2) -> Option<Vec2> {
+/// Below this fraction of the magnitudes it sums (sum 1 / |r_ij|^2), the sum of Eq. (52) is a
+/// cancellation, not a direction (see [`surface_direction`]).
+pub const DIRECTION_CANCELLATION: f64 = 0.1;
+
+/// Eq. (52): the unit vector across the free surface at a transitional particle, from the sum
+/// `rf` of the surface neighbours' r_ij / |r_ij|^3 and the sum `scale` of their magnitudes
+/// 1 / |r_ij|^2; `None` when they cancel to less than [`DIRECTION_CANCELLATION`] of `scale`.
+/// Under a flat surface the ratio is 0.6-0.8; it is small where surface particles surround the
+/// particle (a neck, a thin sheet), and there the direction of the remainder is round-off:
+/// projecting the shift on it turned the round-off difference between a particle and its
+/// mirror image into an asymmetry that grew tenfold per step (droplet-collision, on the axis of
+/// the neck; test `the_collision_stays_mirror_symmetric_with_shifting`).
+pub fn surface_direction(rf: Vec2, scale: f64) -> Option<Vec2> {
     let n = rf.norm();
-    (n > 0.0 && n.is_finite()).then(|| rf / n)
+    (n > DIRECTION_CANCELLATION * scale && n.is_finite()).then(|| rf / n)
 }
 
 /// Eqs. (49)-(53) and the gradients of the Taylor correction, for every particle into `out`
@@ -168,6 +178,7 @@ pub fn shifts<K: SphKernel>(
             let ri = p.pos[i];
             let transitional = class[i] == SurfaceClass::Transitional;
             let (mut sum, mut rf, mut eta) = (Vec2::zeros(), Vec2::zeros(), 0.0);
+            let mut rf_scale = 0.0;
             // Taylor sums over material neighbours: A_i = -sum grad W (x) r_ij V_j and the
             // differences of each field.
             let mut a = Mat2::zeros();
@@ -191,6 +202,7 @@ pub fn shifts<K: SphKernel>(
                 sum += grad * ((1.0 + chi) * shift_vol);
                 if transitional && class[j] == SurfaceClass::Surface {
                     rf += rij / (r2 * r);
+                    rf_scale += 1.0 / r2;
                     eta += (-rij).dot(&grad) * vol;
                 }
                 if settings.taylor_correction && p.kind[j].is_material() {
@@ -206,7 +218,7 @@ pub fn shifts<K: SphKernel>(
             if transitional {
                 // Eq. (51): the tangential part, damped by Eq. (53).
                 let xi = 1.0 / (1.0 + settings.alpha_1 * eta.powf(settings.alpha_2));
-                dr = match surface_direction(rf) {
+                dr = match surface_direction(rf, rf_scale) {
                     Some(n) => (dr - n * n.dot(&dr)) * xi,
                     None => dr * xi,
                 };

@@ -431,3 +431,86 @@ fn shifting_is_bitwise_identical_on_one_and_two_threads() {
     assert_eq!(a.rho, b.rho);
     assert_eq!(na, nb);
 }
+
+#[test]
+fn the_shift_of_a_mirror_symmetric_droplet_is_mirror_symmetric() {
+    // A disc of radius 10 dx, displaced by a smooth field that is even in y for x and odd for
+    // y: the scene is its own mirror image about y = 0, so the classes must agree between a
+    // particle and its mirror and the shifts must be mirror images, to round-off.
+    let r = 10.0 * DX;
+    let mut p = Particles::new();
+    for x in meltsph::geometry::lattice_disc(Vec2::zeros(), r, DX) {
+        let d = Vec2::new(
+            0.08 * DX * (3.0 * x.x / r).sin() * (2.0 * x.y / r).cos(),
+            0.08 * DX * (2.0 * x.x / r).cos() * (3.0 * x.y / r).sin(),
+        );
+        p.push(Kind::Fluid, x + d, Vec2::zeros(), RHO, RHO * DX * DX);
+    }
+    let (sh, class) = shifts_of(&p, &Shifting::default());
+    let mut checked = 0;
+    for i in 0..p.len() {
+        let m = Vec2::new(p.pos[i].x, -p.pos[i].y);
+        let j = nearest(&p, m);
+        assert!((p.pos[j] - m).norm() < 1e-12 * DX, "no mirror of {i}");
+        assert_eq!(class[i], class[j], "classes of {i} and its mirror {j}");
+        let (a, b) = (sh[i].dr, sh[j].dr);
+        assert!(
+            (a.x - b.x).abs() <= 1e-9 * a.norm().max(1e-6 * DX)
+                && (a.y + b.y).abs() <= 1e-9 * a.norm().max(1e-6 * DX),
+            "shift of {i} {a:?} and of its mirror {j} {b:?}"
+        );
+        checked += usize::from(a.norm() > 1e-4 * DX);
+    }
+    assert!(checked > p.len() / 2, "only {checked} particles shifted");
+}
+
+/// The largest distance over dx between a particle and the mirror image (about y = 0) of its
+/// partner `mirror[id]`.
+fn mirror_asymmetry(p: &Particles, mirror: &[usize]) -> f64 {
+    let idx = p.index_of_id();
+    (0..p.len())
+        .map(|id| {
+            let (i, j) = (idx[id], idx[mirror[id]]);
+            (p.pos[i].x - p.pos[j].x).abs() + (p.pos[i].y + p.pos[j].y).abs()
+        })
+        .fold(0.0, f64::max)
+        / DX
+}
+
+#[test]
+fn the_collision_stays_mirror_symmetric_with_shifting() {
+    // Two lattice discs of radius 10 dx meeting at 1 m/s (droplet-collision at its quick
+    // resolution, the paper's geometric tension): the scene is its own mirror image about y = 0, and must
+    // stay so to round-off. On the axis of the neck the surface neighbours of a transitional
+    // particle surround it and the sum of Eq. (52) cancels; projecting the shift on the
+    // direction of the remainder grew the round-off asymmetry tenfold per step (1e-9 dx after
+    // 100 steps, against 1e-14 without shifting).
+    let r0 = 10.0 * DX;
+    let mut p = Particles::new();
+    for side in [-1.0, 1.0] {
+        let c = Vec2::new(side * (r0 + 0.5 * DX), 0.0);
+        for x in meltsph::geometry::lattice_disc(c, r0, DX) {
+            p.push(Kind::Fluid, x, Vec2::new(-x.x / r0, 0.0), 1.0, DX * DX);
+        }
+    }
+    let mirror: Vec<usize> = (0..p.len())
+        .map(|i| nearest(&p, Vec2::new(p.pos[i].x, -p.pos[i].y)))
+        .collect();
+    let mut ph = Physics::new(DX, 1.0, 50.0);
+    ph.viscosity = Some(meltsph::physics::Viscosity::Constant { mu: 0.005 });
+    ph.density_diffusion = Some(meltsph::physics::DensityDiffusion::molteni_colagrossi(0.1));
+    ph.xsph = Some(meltsph::physics::Xsph { eps: 0.5 });
+    ph.surface = Some(meltsph::surface::SurfacePhysics::tension(
+        0.1,
+        meltsph::surface::CurvatureScheme::Geometric,
+    ));
+    ph.shifting = Some(Shifting::at_mach(0.04));
+    let mut sim = Simulation::new(p, ph).unwrap();
+    for _ in 0..100 {
+        sim.step().unwrap();
+    }
+    let a = mirror_asymmetry(sim.particles(), &mirror);
+    assert!(sim.counters().largest_shift > 1e-3 * DX);
+    println!("mirror asymmetry {a:e} dx after 100 steps");
+    assert!(a < 1e-12, "mirror asymmetry {a:e} dx after 100 steps");
+}

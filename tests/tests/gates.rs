@@ -138,6 +138,7 @@ case_tests! {
     square_droplet => "square-droplet",
     droplet_collision => "droplet-collision",
     droplet_drift => "droplet-drift",
+    shifting_stress => "shifting-stress",
     gradient_linear => "gradient-linear",
     gradient_gaussian => "gradient-gaussian",
     gradient_surface_gaussian => "gradient-surface-gaussian",

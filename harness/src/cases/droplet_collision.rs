@@ -286,7 +286,9 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
         "(Ixx - Iyy) / (Ixx + Iyy) (1)",
     );
     signed.legend = Legend::UpperRight;
-    for (variant, o) in &outcomes {
+    // Half and twice alpha_s are in the metrics; on the charts they would hide the nominal one.
+    let half_double = [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(base));
+    for (variant, o) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
         ke.add(Series::new(
             variant.as_str(),
             ts.series(variant, "kinetic_energy_J_per_m"),
@@ -352,7 +354,6 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
     plots.push("kinetic_energy.png".to_string());
     plots.push("deformation.png".to_string());
     plots.push("oscillation.png".to_string());
-    let half_double = [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(base));
     for (variant, o) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
         let name = format!("merged_{variant}.png");
         let s = &o.state;

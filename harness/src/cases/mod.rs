@@ -12,6 +12,7 @@ pub mod droplet_drift;
 pub mod hydrostatic;
 pub mod marangoni_layer;
 pub mod moving_source;
+pub mod shifting_stress;
 pub mod square_droplet;
 pub mod stefan_melting;
 pub mod surface_gradient;
@@ -34,6 +35,7 @@ pub fn registry() -> Vec<&'static dyn Case> {
                 leak(square_droplet::case().with_report(crate::report::presets::SQUARE_DROPLET)),
                 leak(droplet_collision::case()),
                 leak(droplet_drift::case().with_report(droplet_drift::REPORT)),
+                leak(shifting_stress::case()),
                 leak(surface_gradient::linear_case().with_report(crate::report::presets::GRADIENT)),
                 leak(
                     surface_gradient::gaussian_case().with_report(crate::report::presets::GRADIENT),

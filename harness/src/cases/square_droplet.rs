@@ -224,7 +224,13 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
         "pressure (Pa)",
     );
     chart.legend = Legend::LowerLeft;
-    for (scheme, o) in &outcomes {
+    // Half and twice alpha_s are in the metrics; they look like the nominal shifting here.
+    let half_double: Vec<String> = p
+        .shifting_schemes
+        .iter()
+        .flat_map(|s| [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(s.name())))
+        .collect();
+    for (scheme, o) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
         let c = observe::centroid(&o.state);
         let pts = (0..o.state.len())
             .filter(|&i| o.state.kind[i] == Kind::Fluid)
@@ -247,7 +253,7 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     );
     ke.y_log = true;
     ke.legend = Legend::UpperRight;
-    for (variant, _) in &outcomes {
+    for (variant, _) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
         ke.add(Series::new(
             variant.as_str(),
             ts.series(variant, "kinetic_energy_J_per_m"),
@@ -257,12 +263,7 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     ke.save(&ctx.out.join("kinetic_energy.png"))?;
     plots.push("kinetic_energy.png".to_string());
 
-    // A map per scheme and of the nominal shifting variant (half and twice alpha_s look the same).
-    let half_double: Vec<String> = p
-        .shifting_schemes
-        .iter()
-        .flat_map(|s| [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(s.name())))
-        .collect();
+    // A map per scheme and of the nominal shifting variant.
     for (variant, o) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
         let name = format!("pressure_{variant}.png");
         let map = ParticleMap {
