@@ -253,7 +253,9 @@ fn convergence_of_a_short_dam_break() {
     let conv = out.join("convergence");
     let csv = std::fs::read_to_string(conv.join("convergence.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines.len(), 3, "{csv}");
+    // The header, then two resolutions of the four variants (delta-sph and its three shifting
+    // variants), once: the second run replaced the first one's rows.
+    assert_eq!(lines.len(), 1 + 2 * 4, "{csv}");
     assert!(lines[0].starts_with("case,line,variant,profile,label,x_name,x_unit,x,"));
     assert!(lines[1].starts_with("dam-break,delta-sph,delta-sph,quick,dx=0.0146,dx,m,0.0146,front_error_vs_martin_moyce_shifted,"));
     let orders = std::fs::read_to_string(conv.join("orders.csv")).unwrap();
