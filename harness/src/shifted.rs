@@ -45,12 +45,32 @@ impl ShiftingRun {
         }
     }
 
+    /// The name of the variant of `base` that `run` selects: `base` itself without shifting.
+    pub fn variant_of(run: Option<Self>, base: &str) -> String {
+        run.map_or_else(|| base.to_string(), |r| r.variant(base))
+    }
+
     /// Switches shifting (at `factor` times the scene's Mach number `mach`) and, when
     /// `barrier`, the barrier forces (k_e, k_v of [`Barrier::for_scene`]) on in `physics`.
     pub fn switch_on(self, physics: &mut Physics, mach: f64, barrier: bool) {
         physics.shifting = Some(Shifting::at_mach(self.factor() * mach));
         physics.barrier = barrier.then(|| Barrier::for_scene(physics.h(), physics.c0));
     }
+}
+
+/// The rows of a run that ended in `sim`: its [`volume_rows`] and, when the run shifted, its
+/// [`counter_rows`].
+pub fn run_rows(
+    variant: &str,
+    sim: &meltsph::Simulation,
+    initial_volume: f64,
+    dx: f64,
+) -> Vec<MetricRow> {
+    let mut rows = volume_rows(variant, sim.particles(), initial_volume);
+    if sim.physics().shifting.is_some() {
+        rows.extend(counter_rows(variant, sim, dx));
+    }
+    rows
 }
 
 /// The rows every shifting variant adds: the barrier activations (distinct pairs closer than

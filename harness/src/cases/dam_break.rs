@@ -352,10 +352,7 @@ fn run_variant(
     ctx: &mut RunContext,
     ts: &mut TimeSeries,
 ) -> Result<Outcome, CaseError> {
-    let variant = match shifting {
-        Some(run) => run.variant(BASE),
-        None => BASE.to_string(),
-    };
+    let variant = ShiftingRun::variant_of(shifting, BASE);
     let variant = variant.as_str();
     let a = p.a;
     let (particles, mut physics) = scene(p);
@@ -467,10 +464,7 @@ fn run_variant(
         ),
     ];
     let mut metrics = metrics;
-    metrics.extend(shifted::volume_rows(variant, sp, v0));
-    if shifting.is_some() {
-        metrics.extend(shifted::counter_rows(variant, &sim, p.dx));
-    }
+    metrics.extend(shifted::run_rows(variant, &sim, v0, p.dx));
     Ok(Outcome {
         metrics,
         stats: RunStats {

@@ -403,10 +403,7 @@ fn run_scheme(
     ctx: &mut RunContext,
     ts: &mut TimeSeries,
 ) -> Result<Outcome, CaseError> {
-    let variant = match shifting {
-        Some(run) => run.variant(scheme.name()),
-        None => scheme.name().to_string(),
-    };
+    let variant = ShiftingRun::variant_of(shifting, scheme.name());
     let variant = variant.as_str();
     let mut particles = Particles::new();
     // Centres at +-(r0 + dx/2): the nearest particles of the two lattice discs are one spacing apart.
@@ -522,10 +519,7 @@ fn run_scheme(
         MetricRow::info(variant, "max_density_error_time", density_peak.time, "s"),
     ];
     let mut metrics = metrics;
-    metrics.extend(shifted::volume_rows(variant, &sp, v0));
-    if shifting.is_some() {
-        metrics.extend(shifted::counter_rows(variant, &sim, p.dx));
-    }
+    metrics.extend(shifted::run_rows(variant, &sim, v0, p.dx));
     Ok(Outcome {
         metrics,
         stats: RunStats {

@@ -230,10 +230,7 @@ fn run_variant(
             "J/m",
         ),
     ];
-    metrics.extend(shifted::volume_rows(variant, &sp, v0));
-    if shifting.is_some() {
-        metrics.extend(shifted::counter_rows(variant, &sim, p.dx));
-    }
+    metrics.extend(shifted::run_rows(variant, &sim, v0, p.dx));
     Ok(Outcome {
         metrics,
         stats: RunStats {

@@ -319,10 +319,7 @@ fn run_scheme(
     ctx: &mut RunContext,
     ts: &mut TimeSeries,
 ) -> Result<Outcome, CaseError> {
-    let variant = match shifting {
-        Some(run) => run.variant(scheme.name()),
-        None => scheme.name().to_string(),
-    };
+    let variant = ShiftingRun::variant_of(shifting, scheme.name());
     let variant = variant.as_str();
     let (particles, mut physics) = scene(p, scheme);
     if let Some(run) = shifting {
@@ -360,7 +357,6 @@ fn run_scheme(
         },
     )?;
     let sp = sim.particles().clone();
-    let counters = shifting.map(|_| shifted::counter_rows(variant, &sim, p.dx));
     let fluid: Vec<usize> = (0..sp.len())
         .filter(|&i| sp.kind[i] == Kind::Fluid)
         .collect();
@@ -409,8 +405,7 @@ fn run_scheme(
         MetricRow::info(variant, "moment_radius", (2.0 * (ixx + iyy)).sqrt(), "m"),
     ];
     let mut metrics = metrics;
-    metrics.extend(shifted::volume_rows(variant, &sp, v0));
-    metrics.extend(counters.into_iter().flatten());
+    metrics.extend(shifted::run_rows(variant, &sim, v0, p.dx));
     Ok(Outcome {
         metrics,
         stats: RunStats {
