@@ -25,7 +25,7 @@ use std::time::{Duration, Instant};
 use meltsph::surface::CurvatureScheme;
 use meltsph::{Particles, Physics, Simulation};
 
-use crate::cases::{dam_break, square_droplet};
+use crate::cases::{dam_break, square_droplet, texturing};
 use crate::output::write_atomic;
 
 /// One row of `performance.csv`.
@@ -84,8 +84,10 @@ pub struct BenchOptions {
     pub rounds: usize,
     /// Thread counts to measure.
     pub threads: Vec<usize>,
-    /// Approximate fluid particle counts.
+    /// Approximate counts of particles of material (fluid, and solid where a scene melts).
     pub sizes: Vec<usize>,
+    /// The scenes to measure, by name ([`scenes`]); empty: every scene.
+    pub scenes: Vec<String>,
 }
 
 impl Default for BenchOptions {
@@ -98,11 +100,13 @@ impl Default for BenchOptions {
             rounds: 3,
             threads: vec![1, 2],
             sizes: vec![10_000, 40_000, 160_000, 400_000],
+            scenes: Vec::new(),
         }
     }
 }
 
-/// A scene builder: the scene with about `n` fluid particles.
+/// A scene builder: the scene with about `n` particles of material (fluid, and solid where a
+/// scene melts).
 type Builder = fn(usize) -> (Particles, Physics);
 
 /// The dam break (fluid core only) with about `n` fluid particles.
@@ -146,12 +150,23 @@ pub fn dam_break_heated_scene(n: usize) -> (Particles, Physics) {
     (particles, physics)
 }
 
+/// The texturing pulse of Section 6.1 with about `n` particles (the case's domain, dx chosen
+/// for the count) and a melt pool already formed ([`texturing::pool_scene`]): every term of a
+/// melt-pool step at once.
+pub fn texturing_scene(n: usize) -> (Particles, Physics) {
+    let mut p = texturing::TexturingParams::default();
+    p.dx = (2.0 * p.half_width * p.depth / n as f64).sqrt();
+    let mat = crate::material::load(&p.material).expect("the material file of reference-data");
+    texturing::pool_scene(&p, &mat)
+}
+
 /// The scenes `bench` measures.
 pub fn scenes() -> Vec<(&'static str, Builder)> {
     vec![
         ("dam-break", dam_break_scene as Builder),
         ("dam-break-heated", dam_break_heated_scene as Builder),
         ("square-droplet-geometric", square_droplet_scene as Builder),
+        ("texturing", texturing_scene as Builder),
     ]
 }
 
@@ -262,7 +277,18 @@ fn summarise(case: &str, threads: usize, runs: &[Run], steps: u64) -> (BenchRow,
 /// Runs every scene at every size and thread count, `rounds` times over, and writes
 /// `out/performance.csv` and `out/performance_phases.csv`.
 pub fn run(out: &Path, opts: &BenchOptions) -> anyhow::Result<Vec<BenchRow>> {
-    let scenes = scenes();
+    let all = scenes();
+    for name in &opts.scenes {
+        anyhow::ensure!(
+            all.iter().any(|(s, _)| s == name),
+            "bench: no scene `{name}` (the scenes: {})",
+            all.iter().map(|(s, _)| *s).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let scenes: Vec<_> = all
+        .into_iter()
+        .filter(|(s, _)| opts.scenes.is_empty() || opts.scenes.iter().any(|n| n == s))
+        .collect();
     // runs[scene][size][thread count]
     let mut runs: Vec<Vec<Vec<Vec<Run>>>> = scenes
         .iter()
@@ -425,10 +451,11 @@ mod tests {
         for (name, build) in scenes() {
             for n in [2_000, 8_000] {
                 let (p, _) = build(n);
-                let fluid = p.count(meltsph::Kind::Fluid) as f64;
+                // Material: fluid, and solid where a scene melts (texturing).
+                let material = (0..p.len()).filter(|&i| p.kind[i].is_material()).count() as f64;
                 assert!(
-                    (fluid / n as f64 - 1.0).abs() < 0.15,
-                    "{name}: {fluid} fluid particles for {n}"
+                    (material / n as f64 - 1.0).abs() < 0.15,
+                    "{name}: {material} particles of material for {n}"
                 );
             }
         }
@@ -445,6 +472,7 @@ mod tests {
             rounds: 1,
             threads: vec![1],
             sizes: vec![1_000],
+            scenes: Vec::new(),
         };
         let rows = run(dir.path(), &opts).unwrap();
         assert_eq!(rows.len(), scenes().len());

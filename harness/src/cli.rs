@@ -69,9 +69,12 @@ pub struct BenchArgs {
     /// Sweeps over every configuration (a row is the median of the runs of every sweep).
     #[arg(long, default_value_t = 3)]
     pub rounds: usize,
-    /// Approximate fluid particle counts (comma-separated).
+    /// Approximate counts of particles of material (comma-separated).
     #[arg(long, value_delimiter = ',', default_values_t = [10_000usize, 40_000, 160_000, 400_000])]
     pub sizes: Vec<usize>,
+    /// The scenes to measure (comma-separated names); every scene when absent.
+    #[arg(long, value_delimiter = ',')]
+    pub scenes: Vec<String>,
 }
 
 /// ParaView output options of `run` and `all`.
@@ -346,6 +349,13 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                     args.min_seconds
                 )));
             }
+            let known: Vec<&str> = crate::bench::scenes().iter().map(|s| s.0).collect();
+            if let Some(bad) = args.scenes.iter().find(|s| !known.contains(&s.as_str())) {
+                return Err(HarnessError::Usage(format!(
+                    "bench: --scenes: no scene `{bad}` (one of {})",
+                    known.join(", ")
+                )));
+            }
             let opts = crate::bench::BenchOptions {
                 steps: args.steps,
                 warmup: 3,
@@ -354,6 +364,7 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                 rounds: args.rounds,
                 threads,
                 sizes: args.sizes.clone(),
+                scenes: args.scenes.clone(),
             };
             crate::bench::run(&args.out, &opts)?;
             Ok(0)

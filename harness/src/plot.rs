@@ -589,6 +589,9 @@ pub struct ParticleMap {
     pub particles: Vec<((f64, f64), f64)>,
     /// Particles drawn in grey (walls).
     pub walls: Vec<(f64, f64)>,
+    /// Arrows drawn over the particles (a velocity field): the foot and the arrow itself (m,
+    /// in the positions' length), so the caller chooses the scale and says it in the title.
+    pub arrows: Vec<((f64, f64), (f64, f64))>,
     /// Colour range; `None` fits the data.
     pub range: Option<(f64, f64)>,
     /// Length scale to divide positions by, and the axis unit label (e.g. 1e-3, "mm").
@@ -699,6 +702,25 @@ impl ParticleMap {
                 )
             }))
             .map_err(|e| anyhow!("{e:?}"))?;
+        let ink = RGBColor(200, 30, 30);
+        for &((x, y), (u, v)) in &self.arrows {
+            let (a, b) = ((x / scale, y / scale), ((x + u) / scale, (y + v) / scale));
+            // The head: two strokes at +-25 degrees back from the tip, a quarter of the length.
+            let (dx, dy) = (a.0 - b.0, a.1 - b.1);
+            let (c, s) = (25f64.to_radians().cos(), 25f64.to_radians().sin());
+            let head = |sign: f64| {
+                (
+                    b.0 + 0.25 * (c * dx - sign * s * dy),
+                    b.1 + 0.25 * (sign * s * dx + c * dy),
+                )
+            };
+            chart
+                .draw_series([
+                    PathElement::new(vec![a, b], ink.stroke_width(2)),
+                    PathElement::new(vec![head(1.0), b, head(-1.0)], ink.stroke_width(2)),
+                ])
+                .map_err(|e| anyhow!("{e:?}"))?;
+        }
         // Colour bar.
         let mut bar = ChartBuilder::on(&right)
             .margin_top(70)

@@ -118,6 +118,7 @@ const HUGE: &[(&str, &[&str])] = &[
     ("conduction-flux", &["depth=1"]),
     ("stefan-melting", &["front_depth=1"]),
     ("moving-source", &["dx_over_length=0.01", "time_factor=10"]),
+    ("texturing-ti6al4v", &["dx=1e-7", "half_width=1e-3"]),
 ];
 
 #[test]

@@ -8,7 +8,7 @@
 //! inside a one-thread pool so that every task of the parallel loops runs on that thread (the
 //! code paths are the same with more threads).
 
-use harness::bench::{dam_break_scene, square_droplet_scene};
+use harness::bench::{dam_break_scene, square_droplet_scene, texturing_scene};
 use meltsph::physics::Conduction;
 use meltsph::surface::{CurvatureScheme, GradientScheme, Marangoni, SigmaModel, SurfacePhysics};
 use meltsph::{Particles, Physics, Simulation};
@@ -70,4 +70,15 @@ fn heated_droplet_steps_allocate_nothing() {
     ph.surface = Some(surface);
     ph.conduction = Some(Conduction::constant(0.6, 4200.0));
     steps_allocate_nothing("heated droplet", (p, ph), 30, 30);
+}
+
+#[test]
+fn texturing_steps_allocate_nothing() {
+    // Every term of a melt-pool step: conduction, laser, losses, surface tension, Marangoni,
+    // recoil, shifting and the phase change (a pool already formed).
+    // The pool starts at rest and moves by 1e-10 m in the first steps: a skin of 1e-6 of the
+    // support makes the measured steps rebuild and re-order as a developed melt flow does.
+    let (p, mut ph) = texturing_scene(3_000);
+    ph.neighbours.skin = 1e-6;
+    steps_allocate_nothing("texturing", (p, ph), 30, 30);
 }

@@ -147,6 +147,7 @@ case_tests! {
     conduction_flux => "conduction-flux",
     stefan_melting => "stefan-melting",
     moving_source => "moving-source",
+    texturing_ti6al4v => "texturing-ti6al4v",
 }
 
 #[test]

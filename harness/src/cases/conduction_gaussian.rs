@@ -470,6 +470,7 @@ fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput,
         walls: Vec::new(),
         range: None,
         length_unit: (1.0e-6, "um"),
+        arrows: Vec::new(),
         radius: match 2 * n + 1 {
             k if k > 150 => 1,
             k if k > 80 => 2,

@@ -304,6 +304,7 @@ fn run(p: &DamBreakParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError
                 .collect(),
             range: Some((0.0, 2.0 * p.rho0 * p.gravity * a)),
             length_unit: (1.0, "m"),
+            arrows: Vec::new(),
             radius: if a / p.dx > 60.0 { 1 } else { 2 },
         };
         map.save(&ctx.out.join(&name))?;

@@ -370,6 +370,7 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
             walls: Vec::new(),
             range: None,
             length_unit: (1e-3, "mm"),
+            arrows: Vec::new(),
             radius: if p.dx < 0.4e-3 { 1 } else { 2 },
         };
         map.save(&ctx.out.join(&name))?;

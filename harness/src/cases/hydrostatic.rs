@@ -180,6 +180,7 @@ fn run(p: &HydrostaticParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseEr
                 .collect(),
             range: Some((0.0, p.rho0 * p.gravity * h_depth)),
             length_unit: (1.0, "m"),
+            arrows: Vec::new(),
             radius: if p.depth / p.dx > 60.0 { 1 } else { 2 },
         };
         map.save(&ctx.out.join(&name))?;

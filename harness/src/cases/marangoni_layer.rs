@@ -270,6 +270,7 @@ fn run(p: &MarangoniLayerParams, ctx: &mut RunContext) -> Result<CaseOutput, Cas
                 .collect(),
             range: Some((us.abs().min(a.u(top).abs()) * -mm, us.abs() * mm * 0.4)),
             length_unit: (1.0e-3, "mm"),
+            arrows: Vec::new(),
             radius: if p.depth / p.dx > 15.0 { 2 } else { 3 },
         };
         map.save(&ctx.out.join("velocity_field.png"))?;

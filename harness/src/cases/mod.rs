@@ -16,6 +16,7 @@ pub mod shifting_stress;
 pub mod square_droplet;
 pub mod stefan_melting;
 pub mod surface_gradient;
+pub mod texturing;
 
 /// Every case.
 pub fn registry() -> Vec<&'static dyn Case> {
@@ -49,6 +50,7 @@ pub fn registry() -> Vec<&'static dyn Case> {
                 leak(conduction_flux::case().with_report(conduction_flux::REPORT)),
                 leak(stefan_melting::case().with_report(stefan_melting::REPORT)),
                 leak(moving_source::case().with_report(moving_source::REPORT)),
+                leak(texturing::case().with_report(texturing::REPORT)),
             ]
         })
         .clone()

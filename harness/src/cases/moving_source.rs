@@ -241,13 +241,8 @@ fn sph_isotherm_depth(sp: &Particles, dx: f64, level: f64, x_lo: f64, x_hi: f64)
         if x < x_lo || x > x_hi || t_top < level {
             continue;
         }
-        let col = slab::column(sp, x, dx);
-        for w in col.windows(2) {
-            let ((d0, t0), (d1, t1)) = (w[0], w[1]);
-            if t0 >= level && t1 < level {
-                deepest = deepest.max(d0 + (d1 - d0) * (t0 - level) / (t0 - t1));
-                break;
-            }
+        if let Some(d) = slab::crossing_depth(&slab::column(sp, x, dx), level) {
+            deepest = deepest.max(d);
         }
     }
     deepest
@@ -525,6 +520,7 @@ fn run_variant(
         walls: Vec::new(),
         range: None,
         length_unit: (1.0e-6, "um"),
+        arrows: Vec::new(),
         radius: 1,
     };
     let name = format!("temperature_field_{tag}.png");

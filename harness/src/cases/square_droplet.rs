@@ -276,6 +276,7 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
             walls: Vec::new(),
             range: Some((0.5 * p_ref, 1.5 * p_ref)),
             length_unit: (1e-3, "mm"),
+            arrows: Vec::new(),
             radius: if p.dx < 0.3e-3 { 3 } else { 5 },
         };
         map.save(&ctx.out.join(&name))?;

@@ -514,6 +514,7 @@ fn run_test(
             walls: Vec::new(),
             range: None,
             length_unit: (1.0e-6, "um"),
+            arrows: Vec::new(),
             radius: if s.dx < 1.5e-6 { 1 } else { 2 },
         };
         map.save(&ctx.out.join("temperature_field.png"))?;
