@@ -20,6 +20,10 @@ use crate::Vec2;
 /// rebuild of 4.4 10^4 and 1.7 10^5 particles 9-20 % less.
 const BLOCK: usize = 512;
 
+/// Candidates whose distance test [`CellGrid::gather`] makes in one pass (at most one chunk per
+/// row of cells in a flow, whose rows hold 30-40 particles).
+const SELECT: usize = 64;
+
 /// Neighbour lists in compressed sparse row form, in blocks of [`BLOCK`] consecutive
 /// particles: the neighbours of `i` are `indices[offsets[k]..offsets[k + 1]]` of block
 /// `i / BLOCK`, `k = i % BLOCK`. Each block is built by one task straight into its own
@@ -80,8 +84,11 @@ pub struct CellGrid {
     cell_start: Vec<u32>,
     /// Particle indices sorted by cell, stable (ascending index inside a cell).
     sorted: Vec<u32>,
+    /// `rank[i]`: the position of particle `i` in `sorted` (the inverse permutation), which
+    /// [`gather`](Self::gather) skips to leave a particle out of its own list.
+    rank: Vec<u32>,
     /// `sorted_x[k], sorted_y[k]` = `positions[sorted[k]]`: the candidates of a row of cells,
-    /// contiguous (two arrays, so that the counting loop vectorises).
+    /// contiguous (two arrays, so that the distance test vectorises).
     sorted_x: Vec<f64>,
     sorted_y: Vec<f64>,
     cell_of: Vec<u32>,
@@ -91,10 +98,27 @@ pub struct CellGrid {
 
 impl CellGrid {
     /// Bins `positions` into cells of side `cell_size` (m), reusing this grid's buffers.
+    ///
+    /// A stable counting sort, sequential:
+    /// 1. the bounding box of the positions: the grid's origin and size;
+    /// 2. the cell of every particle, counted in its cell;
+    /// 3. an exclusive prefix sum of the counts: `cell_start`;
+    /// 4. the scatter: particle `i` goes to the next free slot of its cell, in ascending `i`,
+    ///    with its position (`sorted_x`, `sorted_y`) and its `rank`.
+    ///
+    /// The binning is about 7 % of a list build (1.2 10^4 to 4.1 10^5 particles). Computing
+    /// the cells and copying the positions in two parallel loops, between the sequential
+    /// counts, took 1.35-2.5 times as long as these fused passes on 2 threads: the extra passes
+    /// over the arrays, and the start of each parallel loop, cost more than the parallel work
+    /// saved.
     pub fn rebuild(&mut self, positions: &[Vec2], cell_size: f64) {
         assert!(
             cell_size > 0.0 && cell_size.is_finite(),
             "cell size must be positive"
+        );
+        assert!(
+            positions.len() < u32::MAX as usize,
+            "too many particles for u32 indices"
         );
         let n = positions.len();
         let (lo, hi) = bounding_box(positions);
@@ -104,44 +128,33 @@ impl CellGrid {
         self.nx = ((ext.x * self.inv_cell).floor() as usize + 1).max(1);
         self.ny = ((ext.y * self.inv_cell).floor() as usize + 1).max(1);
         let (nx, ny, origin, inv) = (self.nx, self.ny, self.origin, self.inv_cell);
-        self.cell_of.resize(n, 0);
-        self.cell_of
-            .par_iter_mut()
-            .zip(positions.par_iter())
-            .with_min_len(4096)
-            .for_each(|(c, p)| {
-                let (ix, iy) = cell_coords(*p, origin, inv, nx, ny);
-                *c = (iy * nx + ix) as u32;
-            });
         let ncell = nx * ny;
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
-        for &c in &self.cell_of {
-            self.cell_start[c as usize + 1] += 1;
+        self.cell_of.resize(n, 0);
+        for (c, p) in self.cell_of.iter_mut().zip(positions) {
+            let (ix, iy) = cell_coords(*p, origin, inv, nx, ny);
+            *c = (iy * nx + ix) as u32;
+            self.cell_start[*c as usize + 1] += 1;
         }
         for c in 0..ncell {
             self.cell_start[c + 1] += self.cell_start[c];
         }
-        self.sorted.resize(n, 0);
-        // Stable scatter: a running cursor per cell (sequential, O(n)).
         self.cursor.clear();
         self.cursor.extend_from_slice(&self.cell_start[..ncell]);
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let slot = &mut self.cursor[c as usize];
-            self.sorted[*slot as usize] = i as u32;
-            *slot += 1;
-        }
+        self.sorted.resize(n, 0);
+        self.rank.resize(n, 0);
         self.sorted_x.resize(n, 0.0);
         self.sorted_y.resize(n, 0.0);
-        self.sorted_x
-            .par_iter_mut()
-            .zip(self.sorted_y.par_iter_mut())
-            .zip(self.sorted.par_iter())
-            .with_min_len(4096)
-            .for_each(|((x, y), &i)| {
-                let q = positions[i as usize];
-                (*x, *y) = (q.x, q.y);
-            });
+        for (i, (&c, p)) in self.cell_of.iter().zip(positions).enumerate() {
+            let slot = &mut self.cursor[c as usize];
+            let k = *slot as usize;
+            *slot += 1;
+            self.sorted[k] = i as u32;
+            self.sorted_x[k] = p.x;
+            self.sorted_y[k] = p.y;
+            self.rank[i] = k as u32;
+        }
     }
 
     /// Particle indices in cell order: applying this permutation sorts particles by cell.
@@ -169,32 +182,62 @@ impl CellGrid {
         })
     }
 
-    /// Appends to `out` the particles within `radius` of `p = positions[i]` (excluding `i`):
-    /// cells row by row from the lower left, ascending index inside each cell, because the
-    /// cells of a row are one contiguous sorted range.
+    /// Writes the particles within `radius` of `p = positions[i]` (excluding `i`) to
+    /// `out[len..]` and returns the new length: cells row by row from the lower left,
+    /// ascending index inside each cell, because the cells of a row are one contiguous sorted
+    /// range. `out` is grown as needed and may be left longer than the returned length (the
+    /// caller truncates it); `flags` is scratch.
+    ///
+    /// The candidates of a row are taken [`SELECT`] at a time, in two branch-free passes (in a
+    /// disordered flow about a third of them are accepted in no predictable pattern, and a
+    /// branch per candidate mispredicts often):
+    /// 1. the distance test of every candidate into `flags` (1 accepted, 0 not), a loop
+    ///    without dependences between candidates, which vectorises;
+    /// 2. the compaction: every candidate is written to the next free place of `out`, which
+    ///    advances only when the candidate is accepted.
+    ///
+    /// `i` itself is left out by clearing the flag of its place in the sorted order,
+    /// `rank[i]`, rather than by a test per candidate. With one loop that tested and selected
+    /// each candidate in turn, the search took 1.55-1.75 times as long (a developed dam break
+    /// of 1.2 10^4 and 4.4 10^4 particles, a jittered tank of 4.1 10^5).
     #[inline]
-    fn gather(&self, p: Vec2, i: u32, radius2: f64, out: &mut Vec<u32>) {
-        // Branch-free selection: in a disordered flow about a third of the candidates are
-        // accepted in no predictable pattern, and a branch per candidate mispredicts often
-        // (a rebuild of a developed dam break took 1.5 times as long as on the initial
-        // lattice). Each candidate is written to a small buffer whose length advances only
-        // when it is accepted; the buffer is appended to the list every `SELECT` candidates.
-        const SELECT: usize = 64;
-        let mut buf = [0u32; SELECT];
+    fn gather(
+        &self,
+        p: Vec2,
+        i: usize,
+        radius2: f64,
+        out: &mut Vec<u32>,
+        mut len: usize,
+        flags: &mut [u32; SELECT],
+    ) -> usize {
+        let own = self.rank[i] as usize;
         for rows in self.block_rows(p) {
-            let xs = self.sorted_x[rows.clone()].chunks(SELECT);
-            let ys = self.sorted_y[rows.clone()].chunks(SELECT);
-            for ((xs, ys), js) in xs.zip(ys).zip(self.sorted[rows].chunks(SELECT)) {
-                let mut len = 0;
-                for ((&x, &y), &j) in xs.iter().zip(ys).zip(js) {
+            for start in rows.clone().step_by(SELECT) {
+                let end = (start + SELECT).min(rows.end);
+                let flags = &mut flags[..end - start];
+                let xs = &self.sorted_x[start..end];
+                let ys = &self.sorted_y[start..end];
+                for ((f, &x), &y) in flags.iter_mut().zip(xs).zip(ys) {
                     let (dx, dy) = (x - p.x, y - p.y);
-                    // len < SELECT: at most one write per candidate of a chunk.
-                    buf[len % SELECT] = j;
-                    len += usize::from((dx * dx + dy * dy < radius2) & (j != i));
+                    *f = u32::from(dx * dx + dy * dy < radius2);
                 }
-                out.extend_from_slice(&buf[..len]);
+                if (start..end).contains(&own) {
+                    flags[own - start] = 0;
+                }
+                if out.len() < len + SELECT {
+                    out.resize(len + SELECT, 0);
+                }
+                let dst = &mut out[len..len + SELECT];
+                let mut accepted = 0;
+                for (&f, &j) in flags.iter().zip(&self.sorted[start..end]) {
+                    // accepted < SELECT: at most one write per candidate of a chunk.
+                    dst[accepted % SELECT] = j;
+                    accepted += f as usize;
+                }
+                len += accepted;
             }
         }
+        len
     }
 }
 
@@ -247,7 +290,9 @@ impl CellList {
     }
 
     /// Rebuilds `list` with every pair closer than `radius` (m), one block of particles per
-    /// parallel task.
+    /// parallel task. Each block's arrays keep their length from the previous build, so that
+    /// the search writes its pairs into storage that is already there; they are truncated to
+    /// the pairs found at the end.
     pub fn build(&mut self, positions: &[Vec2], radius: f64, list: &mut NeighbourList) {
         let n = positions.len();
         self.grid.rebuild(positions, radius);
@@ -260,17 +305,19 @@ impl CellList {
             .zip(positions.par_chunks(BLOCK))
             .enumerate()
             .for_each(|(b, (block, points))| {
+                let mut flags = [0; SELECT];
+                let mut len = 0;
                 block.offsets.clear();
-                block.indices.clear();
                 block.offsets.push(0);
                 for (k, &p) in points.iter().enumerate() {
-                    grid.gather(p, (b * BLOCK + k) as u32, r2, &mut block.indices);
+                    len = grid.gather(p, b * BLOCK + k, r2, &mut block.indices, len, &mut flags);
                     assert!(
-                        block.indices.len() < u32::MAX as usize,
+                        len < u32::MAX as usize,
                         "too many neighbour pairs for u32 offsets"
                     );
-                    block.offsets.push(block.indices.len() as u32);
+                    block.offsets.push(len as u32);
                 }
+                block.indices.truncate(len);
             });
     }
 
@@ -279,6 +326,7 @@ impl CellList {
         let g = &self.grid;
         4 * (g.cell_start.capacity()
             + g.sorted.capacity()
+            + g.rank.capacity()
             + g.cell_of.capacity()
             + g.cursor.capacity())
             + 8 * (g.sorted_x.capacity() + g.sorted_y.capacity())
@@ -398,6 +446,30 @@ mod tests {
     }
 
     #[test]
+    fn neighbours_are_ordered_by_cell_then_index() {
+        // The order the pair sums depend on: the brute-force neighbours sorted by cell (rows
+        // from the bottom, cells from the left) and by index inside a cell. The dense lattice
+        // has rows of 300 candidates, several selection chunks each.
+        let mut next = rng(5);
+        let cloud: Vec<Vec2> = (0..4000).map(|_| Vec2::new(next(), next())).collect();
+        let lattice: Vec<Vec2> = (0..40)
+            .flat_map(|i| (0..30).map(move |j| Vec2::new(i as f64 * 0.1, j as f64 * 0.1)))
+            .collect();
+        for (pts, radius) in [(&cloud, 0.04), (&lattice, 1.0), (&lattice, 0.25)] {
+            let mut cl = CellList::new();
+            let mut list = NeighbourList::default();
+            cl.build(pts, radius, &mut list);
+            let oracle = brute_force(pts, radius);
+            let cell_of = &cl.grid.cell_of;
+            for i in 0..pts.len() {
+                let mut expected = oracle.of(i).to_vec();
+                expected.sort_by_key(|&j| (cell_of[j as usize], j));
+                assert_eq!(list.of(i), expected.as_slice(), "neighbours of {i}");
+            }
+        }
+    }
+
+    #[test]
     fn order_is_fixed_and_independent_of_thread_count() {
         let mut next = rng(11);
         let pts: Vec<Vec2> = (0..20_000).map(|_| Vec2::new(next(), next())).collect();
@@ -425,7 +497,11 @@ mod tests {
         let mut seen = vec![false; pts.len()];
         let mut last_cell = 0;
         let mut last_idx = None;
-        for &i in grid.order() {
+        for (k, &i) in grid.order().iter().enumerate() {
+            assert_eq!(
+                grid.rank[i as usize] as usize, k,
+                "rank is the inverse of the order"
+            );
             assert!(!seen[i as usize]);
             seen[i as usize] = true;
             let c = grid.cell_of[i as usize];
