@@ -274,18 +274,23 @@ fn summarise(case: &str, threads: usize, runs: &[Run], steps: u64) -> (BenchRow,
     (row, phases)
 }
 
+/// Refuses a scene name that [`scenes`] does not have, naming the allowed ones.
+pub fn check_scenes(names: &[String]) -> Result<(), String> {
+    let known: Vec<&str> = scenes().iter().map(|s| s.0).collect();
+    match names.iter().find(|n| !known.contains(&n.as_str())) {
+        Some(bad) => Err(format!(
+            "bench: --scenes: no scene `{bad}` (one of {})",
+            known.join(", ")
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Runs every scene at every size and thread count, `rounds` times over, and writes
 /// `out/performance.csv` and `out/performance_phases.csv`.
 pub fn run(out: &Path, opts: &BenchOptions) -> anyhow::Result<Vec<BenchRow>> {
-    let all = scenes();
-    for name in &opts.scenes {
-        anyhow::ensure!(
-            all.iter().any(|(s, _)| s == name),
-            "bench: no scene `{name}` (the scenes: {})",
-            all.iter().map(|(s, _)| *s).collect::<Vec<_>>().join(", ")
-        );
-    }
-    let scenes: Vec<_> = all
+    check_scenes(&opts.scenes).map_err(anyhow::Error::msg)?;
+    let scenes: Vec<_> = scenes()
         .into_iter()
         .filter(|(s, _)| opts.scenes.is_empty() || opts.scenes.iter().any(|n| n == s))
         .collect();

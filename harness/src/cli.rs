@@ -349,13 +349,7 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                     args.min_seconds
                 )));
             }
-            let known: Vec<&str> = crate::bench::scenes().iter().map(|s| s.0).collect();
-            if let Some(bad) = args.scenes.iter().find(|s| !known.contains(&s.as_str())) {
-                return Err(HarnessError::Usage(format!(
-                    "bench: --scenes: no scene `{bad}` (one of {})",
-                    known.join(", ")
-                )));
-            }
+            crate::bench::check_scenes(&args.scenes).map_err(HarnessError::Usage)?;
             let opts = crate::bench::BenchOptions {
                 steps: args.steps,
                 warmup: 3,

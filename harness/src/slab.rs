@@ -184,11 +184,17 @@ pub fn column(p: &Particles, x: f64, dx: f64) -> Vec<(f64, f64)> {
 
 /// The depth at which T first falls below `level` down a column of (depth, T) sorted from the
 /// top, linear between the particle centres (None when it does not cross between two of them).
-pub fn crossing_depth(column: &[(f64, f64)], level: f64) -> Option<f64> {
-    column.windows(2).find_map(|w| {
-        let ((d0, t0), (d1, t1)) = (w[0], w[1]);
-        (t0 >= level && t1 < level).then(|| d0 + (d1 - d0) * (t0 - level) / (t0 - t1))
-    })
+pub fn crossing_depth(column: impl IntoIterator<Item = (f64, f64)>, level: f64) -> Option<f64> {
+    let mut points = column.into_iter();
+    let mut upper = points.next()?;
+    for lower in points {
+        let ((d0, t0), (d1, t1)) = (upper, lower);
+        if t0 >= level && t1 < level {
+            return Some(d0 + (d1 - d0) * (t0 - level) / (t0 - t1));
+        }
+        upper = lower;
+    }
+    None
 }
 
 /// (x, T) of the top row of material (centres at depth dx/2), by x.

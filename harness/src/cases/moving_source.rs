@@ -241,7 +241,7 @@ fn sph_isotherm_depth(sp: &Particles, dx: f64, level: f64, x_lo: f64, x_hi: f64)
         if x < x_lo || x > x_hi || t_top < level {
             continue;
         }
-        if let Some(d) = slab::crossing_depth(&slab::column(sp, x, dx), level) {
+        if let Some(d) = slab::crossing_depth(slab::column(sp, x, dx), level) {
             deepest = deepest.max(d);
         }
     }

@@ -320,19 +320,40 @@ const DISORDER_US: f64 = 11.0;
 /// A snapshot of the fields for the plots.
 struct Frame {
     time: f64,
-    /// (position, T, velocity, kind) of every particle of material.
-    material: Vec<(Vec2, f64, Vec2, Kind)>,
+    /// Every particle of material.
+    material: Vec<FrameParticle>,
+}
+
+/// What a frame keeps of one particle of material.
+struct FrameParticle {
+    pos: Vec2,
+    vel: Vec2,
+    kind: Kind,
+    /// Temperature (K).
+    t: f64,
+    /// The highest temperature reached so far (K).
+    max_t: f64,
 }
 
 impl Frame {
     fn of(sim: &Simulation) -> Self {
         let p = sim.particles();
         let t = p.temperature.as_deref().expect("thermal");
+        let max_t = p
+            .max_temperature
+            .as_deref()
+            .expect("phase change records it");
         Self {
             time: sim.time(),
             material: (0..p.len())
                 .filter(|&i| p.kind[i].is_material())
-                .map(|i| (p.pos[i], t[i], p.vel[i], p.kind[i]))
+                .map(|i| FrameParticle {
+                    pos: p.pos[i],
+                    vel: p.vel[i],
+                    kind: p.kind[i],
+                    t: t[i],
+                    max_t: max_t[i],
+                })
                 .collect(),
         }
     }
@@ -391,26 +412,34 @@ fn melt_boundary(melted: &[Vec2], lo: f64, columns: usize, dx: f64) -> Vec<(f64,
 
 /// The deepest point below y = 0 of the isotherm `level` (m): in each column of width dx, the
 /// depth at which T falls below `level` from the top, linear between particle centres (0 when
-/// no column reaches it).
-fn isotherm_depth(p: &Particles, lo: f64, columns: usize, dx: f64, level: f64) -> f64 {
+/// no column reaches it). `scratch` holds (column, depth, T) of the particles between calls.
+fn isotherm_depth(
+    p: &Particles,
+    lo: f64,
+    columns: usize,
+    dx: f64,
+    level: f64,
+    scratch: &mut Vec<(usize, f64, f64)>,
+) -> f64 {
     let t = p.temperature.as_deref().expect("thermal");
-    let mut cols: Vec<Vec<(f64, f64)>> = vec![Vec::new(); columns];
+    scratch.clear();
     for i in 0..p.len() {
         if !p.kind[i].is_material() {
             continue;
         }
         let c = ((p.pos[i].x - lo) / dx).floor();
         if c >= 0.0 && (c as usize) < columns {
-            cols[c as usize].push((-p.pos[i].y, t[i]));
+            scratch.push((c as usize, -p.pos[i].y, t[i]));
         }
     }
+    // Stable: by column, then from the top down.
+    scratch.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
     let mut deepest = 0.0f64;
-    for col in &mut cols {
-        col.sort_by(|a, b| a.0.total_cmp(&b.0));
-        if col.first().is_none_or(|&(_, t)| t < level) {
+    for run in scratch.chunk_by(|a, b| a.0 == b.0) {
+        if run[0].2 < level {
             continue;
         }
-        if let Some(d) = slab::crossing_depth(col, level) {
+        if let Some(d) = slab::crossing_depth(run.iter().map(|&(_, d, t)| (d, t)), level) {
             deepest = deepest.max(d);
         }
     }
@@ -420,7 +449,6 @@ fn isotherm_depth(p: &Particles, lo: f64, columns: usize, dx: f64, level: f64) -
 /// What a variant's run keeps for the plots.
 struct Outcome {
     variant: TexturingVariant,
-    dx: f64,
     end_time: f64,
     /// The lowest point of the resolidified surface below y = 0 (m).
     crater_depth: f64,
@@ -428,8 +456,6 @@ struct Outcome {
     peak_to_valley: f64,
     /// The snapshots of Fig. 11 and the end.
     frames: Vec<Frame>,
-    /// The highest temperature each particle of the last frame reached (K).
-    max_t: Vec<f64>,
     /// (x, h) of the resolidified surface (m).
     surface: Vec<(f64, f64)>,
     /// (x, depth) of the melt-pool boundary (m).
@@ -514,6 +540,7 @@ fn run_variant(
     let mut next_sample = 0.0;
     let mut resolidified = false;
     let mut disorder = f64::NAN;
+    let mut columns_scratch = Vec::new();
     ctx.progress.start(name, p.max_time);
     loop {
         let t = sim.time();
@@ -548,7 +575,7 @@ fn run_variant(
             snapshots.next();
         }
         if t >= next_sample * (1.0 - 1e-12) {
-            let iso = isotherm_depth(pp, lo, columns, dx, tm);
+            let iso = isotherm_depth(pp, lo, columns, dx, tm, &mut columns_scratch);
             if iso > deepest_isotherm {
                 deepest_isotherm = iso;
                 deepest_time = t;
@@ -618,10 +645,8 @@ fn run_variant(
 
     let um = 1.0e6;
     let us = 1.0e6;
-    let melt_depth = melted
-        .iter()
-        .map(|x| -x.y + 0.5 * dx)
-        .fold(0.0f64, f64::max);
+    // The lower edge of the deepest ever-melted particle.
+    let melt_depth = slab::melt_depth(sp, &phase) + 0.5 * dx;
     let (x_lo, x_hi) = melted
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
@@ -632,24 +657,23 @@ fn run_variant(
     } else {
         x_hi - x_lo + dx
     };
-    let crater: Vec<f64> = surface
+    // Over the ever-melted width and a column each side: the highest rim, the lowest crater
+    // point, and the areas above and below y = 0. Mass is conserved and the density stays
+    // within the density error of rho0, so the resolidified surface encloses the initial
+    // volume: the area it gains above y = 0 (the rims) equals the area it loses below (the
+    // crater) unless the melt has left voids.
+    let (mut rim, mut valley) = (f64::NEG_INFINITY, f64::INFINITY);
+    let (mut above, mut below) = (0.0, 0.0);
+    for &(_, h) in surface
         .iter()
         .filter(|&&(x, _)| x >= x_lo - dx && x <= x_hi + dx)
-        .map(|&(_, h)| h)
-        .collect();
-    let rim = crater.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let valley = crater.iter().copied().fold(f64::INFINITY, f64::min);
-    let peak_to_valley = if crater.is_empty() { 0.0 } else { rim - valley };
-    // Mass is conserved and the density stays within the density error of rho0, so the
-    // resolidified surface encloses the initial volume: the area it gains above y = 0 (the
-    // rims) equals the area it loses below (the crater) unless the melt has left voids.
-    let (mut above, mut below) = (0.0, 0.0);
-    for &(x, h) in &surface {
-        if x >= x_lo - dx && x <= x_hi + dx {
-            above += h.max(0.0) * dx;
-            below += (-h).max(0.0) * dx;
-        }
+    {
+        rim = rim.max(h);
+        valley = valley.min(h);
+        above += h.max(0.0) * dx;
+        below += (-h).max(0.0) * dx;
     }
+    let peak_to_valley = if rim > valley { rim - valley } else { 0.0 };
     let a = &balance.audit;
     out.metrics.extend([
         MetricRow::info(name, crate::metrics::COMPLETED, 1.0, "1").with_reference(1.0),
@@ -715,18 +739,11 @@ fn run_variant(
         steps,
         wall_time: wall,
     });
-    let last = frames.last().expect("the end is a frame");
-    let index_of: Vec<usize> = (0..sp.len())
-        .filter(|&i| sp.kind[i].is_material())
-        .collect();
-    debug_assert_eq!(index_of.len(), last.material.len());
     Ok(Outcome {
         variant,
-        dx,
         end_time: sim.time(),
         crater_depth: -valley,
         peak_to_valley,
-        max_t: index_of.iter().map(|&i| max_t[i]).collect(),
         frames,
         surface,
         boundary: melt_boundary(&melted, lo, columns, dx),
@@ -758,16 +775,16 @@ struct PaperResult {
 fn velocity_arrows(frame: &Frame, cell: f64, scale: f64) -> Vec<((f64, f64), (f64, f64))> {
     let mut cells: std::collections::BTreeMap<(i64, i64), (Vec2, Vec2, f64)> =
         std::collections::BTreeMap::new();
-    for &(x, _, u, kind) in &frame.material {
-        if kind != Kind::Fluid {
-            continue;
-        }
-        let key = ((x.x / cell).floor() as i64, (x.y / cell).floor() as i64);
+    for q in frame.material.iter().filter(|q| q.kind == Kind::Fluid) {
+        let key = (
+            (q.pos.x / cell).floor() as i64,
+            (q.pos.y / cell).floor() as i64,
+        );
         let e = cells
             .entry(key)
             .or_insert((Vec2::zeros(), Vec2::zeros(), 0.0));
-        e.0 += x;
-        e.1 += u;
+        e.0 += q.pos;
+        e.1 += q.vel;
         e.2 += 1.0;
     }
     cells
@@ -836,11 +853,11 @@ fn plots(
                 particles: f
                     .material
                     .iter()
-                    .filter(|(x, ..)| in_view(x))
-                    .map(|(x, t, ..)| ((x.x, x.y), *t))
+                    .filter(|q| in_view(&q.pos))
+                    .map(|q| ((q.pos.x, q.pos.y), q.t))
                     .collect(),
                 walls: Vec::new(),
-                arrows: velocity_arrows(f, 3.0 * o.dx, arrow_scale),
+                arrows: velocity_arrows(f, 3.0 * p.dx, arrow_scale),
                 range: Some((p.t0, mat.boiling_temperature)),
                 length_unit: (1.0e-6, "um"),
                 radius,
@@ -858,9 +875,8 @@ fn plots(
             particles: last
                 .material
                 .iter()
-                .zip(&o.max_t)
-                .filter(|((x, ..), _)| in_view(x))
-                .map(|((x, ..), &t)| ((x.x, x.y), t.min(tm)))
+                .filter(|q| in_view(&q.pos))
+                .map(|q| ((q.pos.x, q.pos.y), q.max_t.min(tm)))
                 .collect(),
             walls: Vec::new(),
             arrows: Vec::new(),
