@@ -46,7 +46,7 @@ pub use kernel::{Kernel, KernelKind, SphKernel};
 pub use monitor::SimulationError;
 pub use particles::{Kind, Particles};
 pub use physics::Physics;
-pub use simulation::{Simulation, StepInfo};
+pub use simulation::{Simulation, SimulationState, StepInfo};
 
 /// The smallest piece of a parallel loop over particles whose body gathers over the neighbours
 /// (tens of nanoseconds per particle and more). Fine pieces keep the threads' shares even to the

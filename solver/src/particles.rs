@@ -6,11 +6,12 @@
 //! `Option`s that are `None` unless a term that reads them is switched on.
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::Vec2;
 
 /// What a particle is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[repr(u8)]
 pub enum Kind {
     /// A fluid particle: material that moves with the flow (liquid, or mushy when a phase
@@ -41,7 +42,7 @@ impl Kind {
 }
 
 /// The particle arrays. All vectors have the same length.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
     /// Position r (m).
     pub pos: Vec<Vec2>,

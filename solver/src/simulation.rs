@@ -29,6 +29,7 @@
 //! (except when a neighbour list outgrows its capacity).
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
 use crate::Vec2;
@@ -46,7 +47,7 @@ use crate::thermal::{self, EnergyBalance, EnthalpyStep, HeatState};
 use crate::with_kernel;
 
 /// What one step did.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StepInfo {
     /// Time step taken (s).
     pub dt: f64,
@@ -57,7 +58,7 @@ pub struct StepInfo {
 }
 
 /// Counters over a run.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunCounters {
     /// Steps taken.
     pub steps: u64,
@@ -78,7 +79,7 @@ pub struct RunCounters {
 
 /// Wall-clock time spent in each phase of the step, accumulated over the run (a profile a
 /// user can read without a profiler; a handful of clock reads per step).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PhaseTimes {
     /// Neighbour-list checks, rebuilds and re-orderings.
     pub neighbours: Duration,
@@ -161,12 +162,62 @@ pub struct Simulation {
     last: Option<StepInfo>,
 }
 
+/// Everything a run carries from one step to the next, and nothing else: the particles, the
+/// physics, the time, the counters and phase times, the positions the neighbour list was
+/// built at (the list itself is rebuilt from them), what the last step end recorded of the
+/// state (its lowest density sets the next time step), the pending re-listing flags, the
+/// last step and the energy audit's books. [`Simulation::state`] takes it,
+/// [`Simulation::resume`] continues from it bitwise (what a checkpoint holds).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimulationState {
+    particles: Particles,
+    physics: Physics,
+    time: f64,
+    counters: RunCounters,
+    phases: PhaseTimes,
+    built_at: Vec<Vec2>,
+    summary: Option<StateSummary>,
+    kinds_changed: bool,
+    changed_outside: bool,
+    last: Option<StepInfo>,
+    heat: Option<HeatBooks>,
+}
+
+impl SimulationState {
+    /// The particles.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The physics.
+    pub fn physics(&self) -> &Physics {
+        &self.physics
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.counters.steps
+    }
+}
+
+/// The energy audit's books: what crossed the material's boundary since the start, and the
+/// reference the stored enthalpy is measured from (both fixed by the initial state).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct HeatBooks {
+    audit: thermal::EnergyAudit,
+    h_ref: f64,
+    stored_initial: f64,
+}
+
 impl Simulation {
     /// Builds a simulation; pressures are set from the densities by the equation of state.
     pub fn new(mut particles: Particles, physics: Physics) -> Result<Self, SimulationError> {
         validate(&particles, &physics)?;
-        let kernel = Kernel::new(physics.kernel, physics.h());
-        let terms = FluidTerms::new(&physics, kernel.w(physics.dx));
         for i in 0..particles.len() {
             particles.pressure[i] = fluid::pressure(particles.rho[i], physics.rho0, physics.c0);
         }
@@ -181,12 +232,99 @@ impl Simulation {
                 }
                 ph.apply(&mut particles);
             }
-            let mut h = HeatState::new(curve, &particles);
+            HeatState::new(curve, &particles)
+        });
+        let mut sim = Self::assemble(particles, physics, heat);
+        sim.rebuild_neighbours(true);
+        Ok(sim)
+    }
+
+    /// The state the run carries from one step to the next (what a checkpoint holds): see
+    /// [`SimulationState`].
+    pub fn state(&self) -> SimulationState {
+        SimulationState {
+            particles: self.particles.clone(),
+            physics: self.physics.clone(),
+            time: self.time,
+            counters: self.counters.clone(),
+            phases: self.phases.clone(),
+            built_at: self.built_at.clone(),
+            summary: self.summary,
+            kinds_changed: self.kinds_changed,
+            changed_outside: self.changed_outside,
+            last: self.last,
+            heat: self.heat.as_ref().map(|h| HeatBooks {
+                audit: h.audit,
+                h_ref: h.h_ref,
+                stored_initial: h.stored_initial,
+            }),
+        }
+    }
+
+    /// Continues a run from its [`SimulationState`]: the steps that follow are bitwise those
+    /// the run would have taken had it not stopped. The buffers of the step are allocated
+    /// anew (each is written before it is read in a step); the neighbour list is built from
+    /// the positions it was last built at, in the particles' current order, which gives the
+    /// same pairs in the same order as the list the run held.
+    pub fn resume(state: SimulationState) -> Result<Self, SimulationError> {
+        let SimulationState {
+            particles,
+            physics,
+            time,
+            counters,
+            phases,
+            built_at,
+            summary,
+            kinds_changed,
+            changed_outside,
+            last,
+            heat: books,
+        } = state;
+        validate(&particles, &physics)?;
+        let n = particles.len();
+        let consistent = built_at.len() == n
+            && particles.enthalpy.is_some() == physics.conduction.is_some()
+            && books.is_some() == physics.conduction.is_some();
+        if !consistent {
+            return Err(SimulationError::InvalidScene(
+                "the saved state is inconsistent: its positions at the last neighbour build, \
+                 enthalpies or energy books do not match its particles and physics"
+                    .into(),
+            ));
+        }
+        let heat = physics.conduction.as_ref().zip(books).map(|(c, b)| {
+            let mut h = HeatState::new(c.enthalpy_curve(), &particles);
+            h.audit = b.audit;
+            h.h_ref = b.h_ref;
+            h.stored_initial = b.stored_initial;
+            h
+        });
+        let mut sim = Self::assemble(particles, physics, heat);
+        sim.time = time;
+        sim.counters = counters;
+        sim.phases = phases;
+        sim.built_at = built_at;
+        let radius = sim.kernel.support() + sim.skin();
+        sim.search.build(&sim.built_at, radius, &mut sim.neighbours);
+        sim.list_fixed();
+        sim.summary = summary;
+        sim.kinds_changed = kinds_changed;
+        sim.changed_outside = changed_outside;
+        sim.last = last;
+        Ok(sim)
+    }
+
+    /// The simulation's buffers around `particles` (their pressures, enthalpies and kinds
+    /// already set), before any neighbour list.
+    fn assemble(particles: Particles, physics: Physics, heat: Option<HeatState>) -> Self {
+        let kernel = Kernel::new(physics.kernel, physics.h());
+        let terms = FluidTerms::new(&physics, kernel.w(physics.dx));
+        let heat = heat.map(|mut h| {
             h.dirichlet.reserve(particles.len());
             h
         });
         let n = particles.len();
-        let mut sim = Self {
+        Self {
             particles,
             kernel,
             terms,
@@ -225,9 +363,7 @@ impl Simulation {
             shifts: Vec::new(),
             last: None,
             physics,
-        };
-        sim.rebuild_neighbours(true);
-        Ok(sim)
+        }
     }
 
     /// The particles (read only: the simulation owns their evolution).
@@ -997,7 +1133,7 @@ impl Simulation {
 
 /// What the step end records of the fluid state as it updates it. Every field is a reduction
 /// that does not depend on the order (and, or, min, max), so it does not depend on the split.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 struct StateSummary {
     /// Every fluid position, velocity and density is finite, and the temperature when
     /// conduction steps it. (Otherwise the temperature changes only through

@@ -501,3 +501,38 @@ fn a_change_through_particles_mut_rebuilds_the_neighbour_list() {
     assert!(expected.len() > 10, "{} neighbours", expected.len());
     assert_eq!(got, expected);
 }
+
+/// A dam break resumed from its state, saved part way and read back through the binary
+/// encoding of a checkpoint, continues bitwise as the run that never stopped, through the
+/// neighbour rebuilds and re-orderings of the particle arrays after the save.
+#[test]
+fn a_resumed_dam_break_continues_bitwise() {
+    let (p, ph) = dam_break(0.01);
+    let mut straight = Simulation::new(p.clone(), ph.clone()).unwrap();
+    let mut first = Simulation::new(p, ph).unwrap();
+    let (half, steps) = (300, 600);
+    for _ in 0..half {
+        first.step().unwrap();
+    }
+    let bytes = postcard::to_stdvec(&first.state()).unwrap();
+    let at_save = first.counters().clone();
+    drop(first);
+    let state: meltsph::SimulationState = postcard::from_bytes(&bytes).unwrap();
+    assert_eq!(state.steps(), half);
+    let mut resumed = Simulation::resume(state).unwrap();
+    for _ in 0..steps {
+        straight.step().unwrap();
+    }
+    for _ in half..steps {
+        resumed.step().unwrap();
+    }
+    let c = straight.counters();
+    assert!(c.rebuilds > at_save.rebuilds + 2, "{at_save:?} -> {c:?}");
+    assert!(c.reorders > at_save.reorders, "{at_save:?} -> {c:?}");
+    assert_eq!(
+        postcard::to_stdvec(straight.particles()).unwrap(),
+        postcard::to_stdvec(resumed.particles()).unwrap()
+    );
+    assert_eq!(straight.time().to_bits(), resumed.time().to_bits());
+    assert_eq!(c, resumed.counters());
+}

@@ -600,3 +600,43 @@ fn an_image_wall_must_be_a_mirror_held_at_a_positive_temperature() {
     let e = Simulation::new(p, ph).err().unwrap().to_string();
     assert!(e.contains("image wall"), "{e}");
 }
+
+/// A run resumed from its state, saved part way and read back through the binary encoding
+/// of a checkpoint, continues bitwise as the run that never stopped: heat, laser, losses,
+/// melting, surface tension, Marangoni and recoil on, saved while the pool is
+/// liquid and resolidifying after (the re-orderings and rebuilds of a flowing run are the dam
+/// break's test in `core.rs`).
+#[test]
+fn a_resumed_run_continues_bitwise() {
+    let (p, ph) = busy_slab();
+    let mut straight = Simulation::new(p.clone(), ph.clone()).unwrap();
+    let mut first = Simulation::new(p, ph).unwrap();
+    let (half, steps) = (200, 400);
+    for _ in 0..half {
+        first.step().unwrap();
+    }
+    let bytes = postcard::to_stdvec(&first.state()).unwrap();
+    let fluid_at_save = first.particles().count(Kind::Fluid);
+    drop(first);
+    let state: meltsph::SimulationState = postcard::from_bytes(&bytes).unwrap();
+    let mut resumed = Simulation::resume(state).unwrap();
+    for _ in 0..steps {
+        straight.step().unwrap();
+    }
+    for _ in half..steps {
+        resumed.step().unwrap();
+    }
+    let (a, b) = (straight.particles(), resumed.particles());
+    assert!(fluid_at_save > 0, "the save falls while the pool is liquid");
+    assert_eq!(a.count(Kind::Fluid), 0, "and resolidifies after it");
+    // Bitwise: the encodings of the particles are equal byte for byte.
+    assert_eq!(
+        postcard::to_stdvec(a).unwrap(),
+        postcard::to_stdvec(b).unwrap()
+    );
+    assert_eq!(straight.time().to_bits(), resumed.time().to_bits());
+    let (ca, cb) = (straight.counters(), resumed.counters());
+    assert_eq!(ca, cb);
+    assert_eq!(straight.energy_balance(), resumed.energy_balance());
+    assert_eq!(straight.last_step(), resumed.last_step());
+}
