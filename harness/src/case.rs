@@ -1,12 +1,15 @@
 //! What a case is: an id, a description, typed parameters with per-profile overrides, and a
 //! run function that returns metric rows, a time series and plots.
 
+use meltsph::Simulation;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use thiserror::Error;
 
+use crate::checkpoint::{Checkpoints, Leg};
 use crate::metrics::MetricRow;
 use crate::params::{self, ParamError, ParamSet, ParamSpec};
 use crate::progress::Progress;
@@ -215,9 +218,55 @@ pub struct RunContext {
     pub progress: Progress,
     /// ParaView output (`--vtk`), when asked for.
     pub vtk: Option<VtkWriter>,
+    /// Checkpoints (`--checkpoint-every`, `resume`), when asked for.
+    pub checkpoints: Option<Checkpoints>,
 }
 
 impl RunContext {
+    /// Begins the next leg of the run: a variant's stepping of `sim`, with the case's record
+    /// of it. When the run resumes a checkpoint that holds this leg, `sim` and the record are
+    /// replaced by the saved ones (and [`Leg::done`] says whether the leg had finished).
+    /// Without checkpoints, the leg is the record and nothing more.
+    pub fn begin_leg<R: Serialize + DeserializeOwned>(
+        &mut self,
+        variant: &str,
+        sim: &mut Simulation,
+        record: R,
+    ) -> Result<Leg<R>, CaseError> {
+        match &mut self.checkpoints {
+            Some(c) => c.begin(variant, sim, record),
+            None => Ok(Leg::transient(variant, record, sim.counters().steps)),
+        }
+    }
+
+    /// At the end of a step, with the leg's record up to date for the state of `sim`: writes
+    /// a checkpoint when its interval has passed (`wall`: the leg's stepping so far, see
+    /// [`Leg::wall_before`]).
+    pub fn save_if_due<R: Serialize>(
+        &mut self,
+        leg: &Leg<R>,
+        sim: &Simulation,
+        wall: Duration,
+    ) -> Result<(), CaseError> {
+        match &mut self.checkpoints {
+            Some(c) => c.save_if_due(leg, sim, wall, self.vtk.as_ref()),
+            None => Ok(()),
+        }
+    }
+
+    /// Ends the leg at the state of `sim`: a resumed run restores it there without stepping.
+    pub fn end_leg<R: Serialize>(
+        &mut self,
+        leg: &Leg<R>,
+        sim: &Simulation,
+        wall: Duration,
+    ) -> Result<(), CaseError> {
+        match &mut self.checkpoints {
+            Some(c) => c.end(leg, sim, wall),
+            None => Ok(()),
+        }
+    }
+
     /// Whether a VTK snapshot of `variant` is due after `step` steps (false without `--vtk`).
     pub fn vtk_due(&self, variant: &str, step: u64) -> bool {
         self.vtk.as_ref().is_some_and(|w| w.due(variant, step))

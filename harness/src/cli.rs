@@ -1,4 +1,5 @@
-//! The command line: `list`, `run`, `all`, `convergence`, `report`, `describe`.
+//! The command line: `list`, `run`, `all`, `convergence`, `report`, `describe`, `bench`,
+//! `resume`.
 
 use clap::{Args, Parser, Subcommand};
 use serde_json::{Map, Value};
@@ -48,6 +49,43 @@ pub enum Command {
     Describe(DescribeArgs),
     /// Time fixed-length runs of the scenes at several sizes and thread counts.
     Bench(BenchArgs),
+    /// Continue a run from its checkpoint: `resume OUT/CASE` (a run with --checkpoint-every
+    /// that was killed leaves OUT/.CASE.partial/checkpoint.bin).
+    Resume(ResumeArgs),
+}
+
+/// Arguments of `resume`.
+#[derive(Debug, Args)]
+pub struct ResumeArgs {
+    /// The case's output directory, OUT/CASE (the checkpoint is in OUT/.CASE.partial/).
+    pub case_dir: PathBuf,
+    /// Checkpoint interval from here on (default: the checkpoint's).
+    #[command(flatten)]
+    pub checkpoint: CheckpointArgs,
+}
+
+/// Checkpoint options of `run`, `all` and `resume`.
+#[derive(Clone, Debug, Args)]
+pub struct CheckpointArgs {
+    /// Write the run's whole state to OUT/.CASE.partial/checkpoint.bin whenever SECONDS of
+    /// wall time have passed (at the end of a step; 0: every step), for `resume OUT/CASE`.
+    #[arg(long, value_name = "SECONDS")]
+    pub checkpoint_every: Option<f64>,
+}
+
+impl CheckpointArgs {
+    /// The interval, checked: a finite number of seconds in [0, 1e6].
+    fn every(&self) -> Result<Option<std::time::Duration>, HarnessError> {
+        match self.checkpoint_every {
+            None => Ok(None),
+            Some(s) if (0.0..=1.0e6).contains(&s) => {
+                Ok(Some(std::time::Duration::from_secs_f64(s)))
+            }
+            Some(s) => Err(HarnessError::Usage(format!(
+                "--checkpoint-every = {s} must be a number of seconds in [0, 1e6]"
+            ))),
+        }
+    }
 }
 
 /// Arguments of `bench`.
@@ -118,6 +156,9 @@ pub struct RunArgs {
     /// ParaView output.
     #[command(flatten)]
     pub vtk: VtkArgs,
+    /// Checkpoints.
+    #[command(flatten)]
+    pub checkpoint: CheckpointArgs,
 }
 
 /// Arguments of `all`.
@@ -135,6 +176,9 @@ pub struct AllArgs {
     /// ParaView output.
     #[command(flatten)]
     pub vtk: VtkArgs,
+    /// Checkpoints (of the cases; the convergence study does not write them).
+    #[command(flatten)]
+    pub checkpoint: CheckpointArgs,
 }
 
 /// Arguments of `convergence`.
@@ -218,6 +262,7 @@ fn options(
     out: PathBuf,
     layers: Vec<Map<String, Value>>,
     vtk: Option<VtkOptions>,
+    checkpoint_every: Option<std::time::Duration>,
 ) -> Result<Options, HarnessError> {
     Ok(Options {
         profile,
@@ -227,6 +272,7 @@ fn options(
         reference_root: reference_root(cli),
         quiet: cli.quiet,
         vtk,
+        checkpoint_every,
     })
 }
 
@@ -286,6 +332,7 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                 args.out.clone(),
                 layers,
                 args.vtk.options(),
+                args.checkpoint.every()?,
             )?;
             let results = run::run_cases(&selected, &registry, &opts)?;
             write_report(&opts, &registry)?;
@@ -298,6 +345,7 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                 args.out.clone(),
                 Vec::new(),
                 args.vtk.options(),
+                args.checkpoint.every()?,
             )?;
             let results = run::run_cases(&registry, &registry, &opts)?;
             let mut code = run::exit_code(&results);
@@ -315,10 +363,30 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
             let selected = find_all(&args.cases)?;
             let cases = convergence::select(&registry, &selected)?;
             let layers = layers(&args.params, &args.set)?;
-            let opts = options(&cli, args.profile, args.out.clone(), layers, None)?;
+            let opts = options(&cli, args.profile, args.out.clone(), layers, None, None)?;
             let outcome = convergence::run(&cases, &registry, &opts)?;
             write_report(&opts, &registry)?;
             Ok(if outcome.failures.is_empty() { 0 } else { 1 })
+        }
+        Command::Resume(args) => {
+            let every = args.checkpoint.every()?;
+            let threads = run::thread_count(cli.threads)?;
+            let result = run::resume(
+                &args.case_dir,
+                &registry,
+                threads,
+                cli.quiet,
+                &reference_root(&cli),
+                every,
+            )?;
+            let out = args
+                .case_dir
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .map_or_else(|| PathBuf::from("."), PathBuf::from);
+            let path = report::write_readme(&out, &registry, &reference_root(&cli))?;
+            println!("wrote {}", path.display());
+            Ok(run::exit_code(std::slice::from_ref(&result)))
         }
         Command::Report(args) => {
             let path = report::write_readme(&args.out, &registry, &reference_root(&cli))?;

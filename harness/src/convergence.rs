@@ -525,6 +525,7 @@ pub fn run(
     let run_opts = Options {
         out: work.0.clone(),
         vtk: None,
+        checkpoint_every: None,
         ..opts.clone()
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -537,7 +538,7 @@ pub fn run(
         let reference = Reference::open(&opts.reference_root, p.case.id())?;
         let label = format!("{} {}", p.case.id(), p.label);
         let result =
-            pool.install(|| run::run_one(p.case, &p.params, reference, &run_opts, &label))?;
+            pool.install(|| run::run_one(p.case, &p.params, reference, &run_opts, &label, None))?;
         match &result.error {
             Some(e) => {
                 eprintln!("FAILED  convergence {label}: {e}");

@@ -9,6 +9,7 @@ pub mod analytic;
 pub mod bench;
 pub mod case;
 pub mod cases;
+pub mod checkpoint;
 pub mod cli;
 pub mod convergence;
 pub mod material;

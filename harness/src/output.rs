@@ -16,8 +16,13 @@ pub struct Staging {
 impl Staging {
     /// Creates `root/.CASE.staging-PID/` (and `root` if needed).
     pub fn new(root: &Path, case: &str) -> io::Result<Self> {
-        fs::create_dir_all(root)?;
         let staging = root.join(format!(".{case}.staging-{}", std::process::id()));
+        Self::fresh(root, case, staging)
+    }
+
+    /// `staging` (under `root`) created empty, for the report `root/CASE`.
+    fn fresh(root: &Path, case: &str, staging: PathBuf) -> io::Result<Self> {
+        fs::create_dir_all(root)?;
         if staging.exists() {
             fs::remove_dir_all(&staging)?;
         }
@@ -27,6 +32,34 @@ impl Staging {
             staging,
             committed: false,
         })
+    }
+
+    /// Creates `root/.CASE.partial/` afresh: the staging directory of a run that writes
+    /// checkpoints, named without the process id so that `resume` finds it after a kill.
+    pub fn partial(root: &Path, case: &str) -> io::Result<Self> {
+        Self::fresh(root, case, Self::partial_path(root, case))
+    }
+
+    /// Takes over `root/.CASE.partial/` as it is (a run being resumed: its checkpoint and the
+    /// snapshots it wrote).
+    pub fn reopen(root: &Path, case: &str) -> io::Result<Self> {
+        let staging = Self::partial_path(root, case);
+        if !staging.is_dir() {
+            return Err(io::Error::new(
+                io::ErrorKind::NotFound,
+                format!("{} is not a directory", staging.display()),
+            ));
+        }
+        Ok(Self {
+            target: root.join(case),
+            staging,
+            committed: false,
+        })
+    }
+
+    /// `root/.CASE.partial`.
+    pub fn partial_path(root: &Path, case: &str) -> PathBuf {
+        root.join(format!(".{case}.partial"))
     }
 
     /// Where the case writes.

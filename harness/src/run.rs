@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 use thiserror::Error;
 
 use crate::case::{Case, CaseOutput, Profile, RunContext};
+use crate::checkpoint::{self, CheckpointError, Checkpoints, Payload};
 use crate::metrics::{self, MetricRow, Parameters, Verdict};
 use crate::output::{Staging, write_atomic};
 use crate::params::ParamError;
@@ -36,6 +37,8 @@ pub struct Options {
     pub quiet: bool,
     /// ParaView snapshots (`--vtk`), when asked for.
     pub vtk: Option<VtkOptions>,
+    /// Write a checkpoint whenever this much wall time has passed (`--checkpoint-every`).
+    pub checkpoint_every: Option<Duration>,
 }
 
 /// Errors that stop the harness before or outside a case.
@@ -47,6 +50,9 @@ pub enum HarnessError {
     /// A bad parameter.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// A checkpoint that cannot be resumed.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
     /// Reference data or output files (the message shows the whole chain of causes).
     #[error("{0:#}")]
     Io(#[from] anyhow::Error),
@@ -56,7 +62,7 @@ impl HarnessError {
     /// Process exit status: 2 for bad usage or input, 1 otherwise.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Self::Usage(_) | Self::Param(_) => 2,
+            Self::Usage(_) | Self::Param(_) | Self::Checkpoint(_) => 2,
             Self::Io(_) => 1,
         }
     }
@@ -138,7 +144,7 @@ pub fn run_cases(
         .context("building the thread pool")?;
     let mut results = Vec::new();
     for (case, params, reference) in resolved {
-        let result = pool.install(|| run_one(case, &params, reference, opts, case.id()))?;
+        let result = pool.install(|| run_one(case, &params, reference, opts, case.id(), None))?;
         print_result(&result);
         results.push(result);
     }
@@ -273,13 +279,15 @@ pub fn differing(base: &Value, params: &Value) -> Map<String, Value> {
 }
 
 /// Runs one case with resolved parameters into `opts.out/CASE/` (through a staging
-/// directory); `label` names it on the progress bar.
+/// directory); `label` names it on the progress bar; `resumed`: the checkpoint it continues
+/// (see [`crate::checkpoint`]).
 pub(crate) fn run_one(
     case: &dyn Case,
     params: &Value,
     reference: Reference,
     opts: &Options,
     label: &str,
+    resumed: Option<Payload>,
 ) -> Result<CaseResult, HarnessError> {
     let overrides = differing(&case.defaults(opts.profile)?, params);
     let parameters = if overrides.is_empty() {
@@ -288,14 +296,30 @@ pub(crate) fn run_one(
         Parameters::Overridden
     };
     let git = GitState::of_workspace();
-    let staging = Staging::new(&opts.out, case.id()).context("creating the output directory")?;
+    let staging = match (&resumed, opts.checkpoint_every) {
+        (Some(_), _) => Staging::reopen(&opts.out, case.id()),
+        (None, Some(_)) => Staging::partial(&opts.out, case.id()),
+        (None, None) => Staging::new(&opts.out, case.id()),
+    }
+    .context("creating the output directory")?;
+    let (vtk, legs) = match resumed {
+        Some(p) => (p.vtk, p.legs),
+        None => (
+            opts.vtk.map(|o| VtkWriter::new(staging.path(), o)),
+            Vec::new(),
+        ),
+    };
+    let checkpoints = opts.checkpoint_every.map(|every| {
+        Checkpoints::new(staging.path(), every, case.id(), opts.profile, params, legs)
+    });
     let mut ctx = RunContext {
         case: case.id(),
         profile: opts.profile,
         out: staging.path().to_path_buf(),
         reference,
         progress: Progress::new(label, opts.quiet),
-        vtk: opts.vtk.map(|o| VtkWriter::new(staging.path(), o)),
+        vtk,
+        checkpoints,
     };
     let t0 = Instant::now();
     let outcome = case.run(params, &mut ctx);
@@ -326,6 +350,19 @@ pub(crate) fn run_one(
             });
         }
     };
+    if ctx
+        .checkpoints
+        .as_ref()
+        .is_some_and(|c| c.legs_begun() == 0)
+    {
+        let note = format!(
+            "case {} writes no checkpoints (its loops keep their samples outside a leg's \
+             record): a run that is killed starts again from the beginning",
+            case.id()
+        );
+        eprintln!("note: {note}");
+        out.notes.push(note);
+    }
     let rows = finish_rows(case.id(), &mut out, &ctx, opts.profile, parameters);
     let vtk = ctx.vtk.as_ref().map(VtkWriter::records);
     let meta = RunRecord {
@@ -352,6 +389,10 @@ pub(crate) fn run_one(
             failed_gates: failed,
         }
         .write(staging.path())?;
+    }
+    let saved = staging.path().join(checkpoint::FILE);
+    if saved.exists() {
+        std::fs::remove_file(&saved).context("removing the checkpoint of the completed run")?;
     }
     staging.commit().context("moving the report into place")?;
     Ok(CaseResult {
@@ -487,6 +528,96 @@ pub fn summary_rows(out: &Path, registry: &[&dyn Case]) -> anyhow::Result<Vec<Me
         }
     }
     Ok(rows)
+}
+
+/// Continues the run whose checkpoint is in `OUT/.CASE.partial/` (`case_dir` is `OUT/CASE`,
+/// where the report goes), with the checkpoint's profile, parameters and ParaView options,
+/// and checkpointing on at its interval (or `every`); `registry` lists every case. A missing,
+/// truncated, corrupt or other-version checkpoint, or one whose parameters this build
+/// refuses, is an error with exit status 2, and nothing is written.
+pub fn resume(
+    case_dir: &Path,
+    registry: &[&dyn Case],
+    threads: usize,
+    quiet: bool,
+    reference_root: &Path,
+    every: Option<Duration>,
+) -> Result<CaseResult, HarnessError> {
+    let usage = |m: String| HarnessError::Usage(m);
+    let id = case_dir
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| {
+            usage(format!(
+                "resume: `{}` names no case directory",
+                case_dir.display()
+            ))
+        })?;
+    let out = match case_dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let case = *registry
+        .iter()
+        .find(|c| c.id() == id)
+        .ok_or_else(|| usage(format!("resume: `{id}` is not a case (see `list`)")))?;
+    let file = Staging::partial_path(&out, id).join(checkpoint::FILE);
+    if !file.exists() {
+        return Err(CheckpointError::Missing {
+            case: case_dir.display().to_string(),
+            path: file,
+        }
+        .into());
+    }
+    let (header, payload) = checkpoint::read(&file)?;
+    if header.case != id {
+        return Err(CheckpointError::Corrupt {
+            path: file,
+            reason: format!("it is a checkpoint of `{}`, not of `{id}`", header.case),
+        }
+        .into());
+    }
+    let saved: Value =
+        serde_json::from_str(&payload.params).map_err(|e| CheckpointError::Corrupt {
+            path: file.clone(),
+            reason: format!("its parameters: {e}"),
+        })?;
+    let Value::Object(layer) = saved.clone() else {
+        return Err(CheckpointError::Corrupt {
+            path: file,
+            reason: "its parameters are not a JSON object".into(),
+        }
+        .into());
+    };
+    // The saved parameters are resolved again: this build must accept them as they are.
+    let params = case.resolve(header.profile, &[layer])?;
+    if params != saved {
+        return Err(CheckpointError::Corrupt {
+            path: file,
+            reason: "its parameters resolve to other values on this build".into(),
+        }
+        .into());
+    }
+    let every = every.unwrap_or(Duration::from_secs_f64(payload.every_s));
+    let opts = Options {
+        profile: header.profile,
+        out,
+        layers: Vec::new(),
+        threads,
+        reference_root: reference_root.to_path_buf(),
+        quiet,
+        vtk: payload.vtk.as_ref().map(VtkWriter::options),
+        checkpoint_every: Some(every),
+    };
+    let reference = Reference::open(&opts.reference_root, id)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .context("building the thread pool")?;
+    let result = pool.install(|| run_one(case, &params, reference, &opts, id, Some(payload)))?;
+    print_result(&result);
+    write_summary(&opts.out, registry)?;
+    Ok(result)
 }
 
 /// Writes `out/summary.csv`: the [`summary_rows`].

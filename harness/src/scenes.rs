@@ -5,7 +5,10 @@ use meltsph::geometry::{lattice_block, tank_walls};
 use meltsph::{Kind, Particles, Simulation, Vec2};
 use std::time::{Duration, Instant};
 
+use serde::Serialize;
+
 use crate::case::{CaseError, RunContext};
+use crate::checkpoint::Leg;
 use crate::vtk::Snapshot;
 
 /// A rectangle of fluid `[fluid_lo, fluid_hi]` in a tank `[tank_lo, tank_hi]` with three
@@ -73,20 +76,50 @@ pub fn drive_with_fields(
 }
 
 /// [`drive_with_fields`] with `before_step` called before every step (a case that
-/// prescribes part of the state, e.g. an imposed temperature field).
+/// prescribes part of the state, e.g. an imposed temperature field: a function of the
+/// simulation's state and time, so that a resumed run prescribes the same).
 pub fn drive_custom(
     sim: &mut Simulation,
     variant: &str,
     end_time: f64,
     output_dt: f64,
     ctx: &mut RunContext,
+    before_step: impl FnMut(&mut Simulation),
+    fields: impl FnMut(&Simulation, &mut Snapshot),
+    mut sample: impl FnMut(&Simulation),
+) -> Result<(u64, Duration), CaseError> {
+    let mut leg = Leg::transient(variant, (), sim.counters().steps);
+    drive_leg(
+        sim,
+        &mut leg,
+        end_time,
+        output_dt,
+        ctx,
+        before_step,
+        fields,
+        |s, _| sample(s),
+    )
+}
+
+/// The loop of [`drive_custom`] as a leg of the run ([`RunContext::begin_leg`]): `sample`
+/// keeps what it records in the leg's record, so that a checkpoint (written at the end of a
+/// step when its interval has passed) holds the whole leg and a resumed run continues it
+/// bitwise; a leg that had finished is not stepped again. The leg's cursor is the index of
+/// the next output. Returns the leg's steps and wall time (before and after a resume).
+pub fn drive_leg<R: Serialize>(
+    sim: &mut Simulation,
+    leg: &mut Leg<R>,
+    end_time: f64,
+    output_dt: f64,
+    ctx: &mut RunContext,
     mut before_step: impl FnMut(&mut Simulation),
     mut fields: impl FnMut(&Simulation, &mut Snapshot),
-    mut sample: impl FnMut(&Simulation),
+    mut sample: impl FnMut(&Simulation, &mut R),
 ) -> Result<(u64, Duration), CaseError> {
     let t0 = Instant::now();
     let mut io_time = Duration::ZERO;
-    let steps0 = sim.counters().steps;
+    let variant = leg.variant().to_string();
+    let variant = variant.as_str();
     // Snapshots are named and spaced by the simulation's own step count, so that a case that
     // drives one simulation in several legs gets one consistent series.
     let mut snapshot = |sim: &Simulation, ctx: &mut RunContext, force: bool| {
@@ -94,43 +127,50 @@ pub fn drive_custom(
         let due = ctx.vtk_due(variant, step)
             || (force && ctx.vtk.as_ref().is_some_and(|w| !w.has(variant, step)));
         if !due {
-            return Ok(());
+            return Ok(Duration::ZERO);
         }
         let t = Instant::now();
         let mut snap = Snapshot::of_particles(sim.particles());
         fields(sim, &mut snap);
-        let r = ctx.write_vtk(variant, sim.time(), step, &snap);
-        io_time += t.elapsed();
-        r
+        ctx.write_vtk(variant, sim.time(), step, &snap)?;
+        Ok::<_, anyhow::Error>(t.elapsed())
     };
-    ctx.progress.start(variant, end_time);
-    sample(sim);
-    snapshot(sim, ctx, false)?;
-    let mut k = 1u64;
-    loop {
-        // The last output lands on the end time, also when k output_dt falls short of it
-        // by round-off (otherwise the end would be sampled twice).
-        let next = k as f64 * output_dt;
-        let target = if next >= end_time * (1.0 - 1e-12) {
-            end_time
-        } else {
-            next
-        };
-        while sim.time() < target * (1.0 - 1e-12) {
-            before_step(sim);
-            sim.step_until(target).map_err(CaseError::sim(variant))?;
-            ctx.progress
-                .update(sim.time(), sim.counters().steps - steps0);
-            snapshot(sim, ctx, false)?;
+    if !leg.done {
+        ctx.progress.start(variant, end_time);
+        if leg.cursor == 0 {
+            sample(sim, &mut leg.record);
+            io_time += snapshot(sim, ctx, false)?;
+            leg.cursor = 1;
         }
-        sample(sim);
-        if target >= end_time {
-            break;
+        loop {
+            // The last output lands on the end time, also when k output_dt falls short of it
+            // by round-off (otherwise the end would be sampled twice).
+            let next = leg.cursor as f64 * output_dt;
+            let target = if next >= end_time * (1.0 - 1e-12) {
+                end_time
+            } else {
+                next
+            };
+            while sim.time() < target * (1.0 - 1e-12) {
+                before_step(sim);
+                sim.step_until(target).map_err(CaseError::sim(variant))?;
+                ctx.progress
+                    .update(sim.time(), sim.counters().steps - leg.first_step);
+                io_time += snapshot(sim, ctx, false)?;
+                let wall = leg.wall_before + t0.elapsed() - io_time;
+                ctx.save_if_due(leg, sim, wall)?;
+            }
+            sample(sim, &mut leg.record);
+            if target >= end_time {
+                break;
+            }
+            leg.cursor += 1;
         }
-        k += 1;
+        io_time += snapshot(sim, ctx, true)?;
     }
-    snapshot(sim, ctx, true)?;
-    Ok((sim.counters().steps - steps0, t0.elapsed() - io_time))
+    let wall = leg.wall_before + t0.elapsed() - io_time;
+    ctx.end_leg(leg, sim, wall)?;
+    Ok((sim.counters().steps - leg.first_step, wall))
 }
 
 /// The surface pipeline's fields for ParaView (when the scene has surface physics): the

@@ -44,7 +44,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// When snapshots are written: every `every` steps (step 0 and the last step included).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct VtkOptions {
     /// Steps between snapshots (at least 1).
     pub every: u64,
@@ -318,7 +318,7 @@ pub struct SeriesRecord {
 }
 
 /// The time series of one variant: its snapshots and the `.pvd` that lists them.
-#[derive(Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Series {
     record: SeriesRecord,
     /// (time, file relative to the `.pvd`'s directory).
@@ -326,8 +326,9 @@ struct Series {
     last_step: Option<u64>,
 }
 
-/// Writes the snapshots of every variant of a case under `CASE_DIR/vtk/`.
-#[derive(Debug)]
+/// Writes the snapshots of every variant of a case under `CASE_DIR/vtk/` (a checkpoint holds
+/// it with the series so far).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct VtkWriter {
     options: VtkOptions,
     dir: PathBuf,
@@ -344,6 +345,11 @@ impl VtkWriter {
             dir: case_dir.join("vtk"),
             series: BTreeMap::new(),
         }
+    }
+
+    /// The options it writes with.
+    pub fn options(&self) -> VtkOptions {
+        self.options
     }
 
     /// Whether a snapshot is due after `step` steps of `variant` (every `every` steps, once

@@ -16,6 +16,7 @@ fn run(threads: usize, case: &str) -> (String, Vec<String>) {
         reference_root: harness::reference::default_root(),
         quiet: true,
         vtk: None,
+        checkpoint_every: None,
     };
     let results = run_cases(&selected, &reg, &opts).unwrap();
     assert!(results[0].error.is_none(), "{:?}", results[0].error);

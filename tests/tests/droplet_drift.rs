@@ -29,6 +29,7 @@ fn run(planted_acceleration: f64) -> Vec<MetricRow> {
         reference_root: harness::reference::default_root(),
         quiet: true,
         vtk: None,
+        checkpoint_every: None,
     };
     let results = run_cases(&[&case], &[&case], &opts).expect("the harness runs");
     assert!(results[0].error.is_none(), "{:?}", results[0].error);

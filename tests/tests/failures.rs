@@ -80,6 +80,7 @@ fn options(out: &Path, refs: &Path, set: Value) -> Options {
         reference_root: refs.to_path_buf(),
         quiet: true,
         vtk: None,
+        checkpoint_every: None,
     }
 }
 

@@ -65,6 +65,7 @@ fn check_case(id: &str) {
         reference_root: harness::reference::default_root(),
         quiet: true,
         vtk: None,
+        checkpoint_every: None,
     };
     let results = run_cases(&[case], &reg, &opts).expect("the harness runs");
     let r = &results[0];

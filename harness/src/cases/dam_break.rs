@@ -7,6 +7,7 @@
 
 use meltsph::physics::{ArtificialViscosity, DensityDiffusion, TensileCorrection, Viscosity, Xsph};
 use meltsph::{KernelKind, Kind, Physics, Simulation, Vec2, observe};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
@@ -15,7 +16,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::report::{ReportSpec, Sweep};
-use crate::scenes::{drive, water_in_tank};
+use crate::scenes::{drive_leg, water_in_tank};
 use crate::shifted::{self, ShiftingRun};
 
 case_params! {
@@ -345,6 +346,14 @@ fn t_scale(p: &DamBreakParams) -> f64 {
     (2.0 * p.gravity / p.a).sqrt()
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values) and the particles at the snapshot times (T, t, particles).
+#[derive(Default, Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    snapshots: Vec<(f64, f64, meltsph::Particles)>,
+}
+
 fn run_variant(
     p: &DamBreakParams,
     shifting: Option<ShiftingRun>,
@@ -372,32 +381,46 @@ fn run_variant(
             .fold(f64::NEG_INFINITY, f64::max)
             + 0.5 * p.dx
     };
-    let mut snapshots = Vec::new();
     let snap_times = [1.0, 2.0, 3.0];
-    let (steps, wall) = drive(&mut sim, variant, p.end_time, p.output_dt, ctx, |s| {
-        let sp = s.particles();
-        let z = front(s);
-        let tstar = s.time() * t_scale;
-        ts.push(
-            s.time(),
-            variant,
-            vec![
-                observe::kinetic_energy(sp),
-                observe::max_density_error(sp, p.rho0),
-                z,
-                tstar,
-                z / a,
-            ],
-        );
-        if let Some(&ts_snap) = snap_times
-            .iter()
-            .find(|&&t| (tstar - t).abs() < 0.5 * p.output_dt * t_scale)
-        {
-            // The last regular output and the end time can both be near T = 3: keep the later.
-            snapshots.retain(|x: &(f64, f64, meltsph::Particles)| x.0 != ts_snap);
-            snapshots.push((ts_snap, s.time(), sp.clone()));
-        }
-    })?;
+    let mut leg = ctx.begin_leg(variant, &mut sim, Record::default())?;
+    let no_fields = |_: &Simulation, _: &mut crate::vtk::Snapshot| {};
+    let (steps, wall) = drive_leg(
+        &mut sim,
+        &mut leg,
+        p.end_time,
+        p.output_dt,
+        ctx,
+        |_| {},
+        no_fields,
+        |s, rec| {
+            let sp = s.particles();
+            let z = front(s);
+            let tstar = s.time() * t_scale;
+            rec.rows.push((
+                s.time(),
+                vec![
+                    observe::kinetic_energy(sp),
+                    observe::max_density_error(sp, p.rho0),
+                    z,
+                    tstar,
+                    z / a,
+                ],
+            ));
+            if let Some(&ts_snap) = snap_times
+                .iter()
+                .find(|&&t| (tstar - t).abs() < 0.5 * p.output_dt * t_scale)
+            {
+                // The last regular output and the end time can both be near T = 3: keep the
+                // later.
+                rec.snapshots.retain(|x| x.0 != ts_snap);
+                rec.snapshots.push((ts_snap, s.time(), sp.clone()));
+            }
+        },
+    )?;
+    let Record { rows, snapshots } = leg.record;
+    for (t, values) in rows {
+        ts.push(t, variant, values);
+    }
 
     let sim_curve: Vec<(f64, f64)> = ts
         .rows

@@ -318,6 +318,7 @@ const SNAPSHOT_US: [f64; 4] = [1.0, 4.0, 8.6, 11.0];
 const DISORDER_US: f64 = 11.0;
 
 /// A snapshot of the fields for the plots.
+#[derive(Serialize, Deserialize)]
 struct Frame {
     time: f64,
     /// Every particle of material.
@@ -325,6 +326,7 @@ struct Frame {
 }
 
 /// What a frame keeps of one particle of material.
+#[derive(Serialize, Deserialize)]
 struct FrameParticle {
     pos: Vec2,
     vel: Vec2,
@@ -446,6 +448,56 @@ fn isotherm_depth(
     deepest
 }
 
+/// What a run records as it samples (a checkpoint holds it with the simulation's state).
+#[derive(Serialize, Deserialize)]
+struct Record {
+    /// First time a particle reached the melting temperature (s; NaN before).
+    melt_onset: f64,
+    /// The hottest material at the end of the pulse (K).
+    peak_at_pulse_end: f64,
+    /// When the melting isotherm was deepest (s) and how deep (m).
+    deepest_time: f64,
+    deepest_isotherm: f64,
+    /// Extrema over the samples: speed (m/s), density error, temperature (K).
+    max_speed: f64,
+    max_density_error: f64,
+    max_temperature: f64,
+    /// The frames of the snapshot times so far, and how many of them.
+    frames: Vec<Frame>,
+    snapshots_taken: usize,
+    /// (t, hottest, isotherm depth) at each sample.
+    history: Vec<(f64, f64, f64)>,
+    /// The time of the next sample (s).
+    next_sample: f64,
+    /// No fluid is left after the pulse.
+    resolidified: bool,
+    /// Particle disorder at the disorder snapshot.
+    disorder: f64,
+    /// The time series' rows (time, values).
+    rows: Vec<(f64, Vec<f64>)>,
+}
+
+impl Default for Record {
+    fn default() -> Self {
+        Self {
+            melt_onset: f64::NAN,
+            peak_at_pulse_end: f64::NAN,
+            deepest_time: f64::NAN,
+            deepest_isotherm: 0.0,
+            max_speed: 0.0,
+            max_density_error: 0.0,
+            max_temperature: 0.0,
+            frames: Vec::new(),
+            snapshots_taken: 0,
+            history: Vec::new(),
+            next_sample: 0.0,
+            resolidified: false,
+            disorder: f64::NAN,
+            rows: Vec::new(),
+        }
+    }
+}
+
 /// What a variant's run keeps for the plots.
 struct Outcome {
     variant: TexturingVariant,
@@ -529,20 +581,15 @@ fn run_variant(
 
     let started = Instant::now();
     let mut io = Duration::ZERO;
-    let steps0 = sim.counters().steps;
-    let mut melt_onset = f64::NAN;
-    let mut peak_at_pulse_end = f64::NAN;
-    let (mut deepest_time, mut deepest_isotherm) = (f64::NAN, 0.0f64);
-    let (mut max_speed, mut max_density_error, mut max_temperature) = (0.0f64, 0.0f64, 0.0f64);
-    let mut frames = Vec::new();
-    let mut history = Vec::new();
-    let mut snapshots = SNAPSHOT_US.iter().copied().peekable();
-    let mut next_sample = 0.0;
-    let mut resolidified = false;
-    let mut disorder = f64::NAN;
     let mut columns_scratch = Vec::new();
-    ctx.progress.start(name, p.max_time);
-    loop {
+    let mut leg = ctx.begin_leg(name, &mut sim, Record::default())?;
+    if !leg.done {
+        ctx.progress.start(name, p.max_time);
+    }
+    // Each pass samples the state, then steps: a checkpoint written after the step resumes
+    // at the sampling of the state it holds.
+    while !leg.done {
+        let rec = &mut leg.record;
         let t = sim.time();
         let pp = sim.particles();
         let temp = pp.temperature.as_deref().expect("thermal");
@@ -555,48 +602,48 @@ fn run_variant(
                 hottest = hottest.max(temp[i]);
             }
         }
-        max_temperature = max_temperature.max(hottest);
-        if melt_onset.is_nan() && hottest >= tm {
-            melt_onset = t;
+        rec.max_temperature = rec.max_temperature.max(hottest);
+        if rec.melt_onset.is_nan() && hottest >= tm {
+            rec.melt_onset = t;
         }
         let density_error = observe::max_density_error(pp, rho0);
-        max_speed = max_speed.max(observe::max_speed(pp));
-        max_density_error = max_density_error.max(density_error);
+        rec.max_speed = rec.max_speed.max(observe::max_speed(pp));
+        rec.max_density_error = rec.max_density_error.max(density_error);
         if (t - p.pulse_duration).abs() <= 1e-12 * p.pulse_duration {
-            peak_at_pulse_end = hottest;
+            rec.peak_at_pulse_end = hottest;
         }
-        if let Some(&at_us) = snapshots.peek()
+        let next_snapshot = SNAPSHOT_US.get(rec.snapshots_taken).copied();
+        if let Some(at_us) = next_snapshot
             && (t - at_us * 1e-6).abs() <= 1e-12 * at_us * 1e-6
         {
-            frames.push(Frame::of(&sim));
+            rec.frames.push(Frame::of(&sim));
             if at_us == DISORDER_US {
-                disorder = observe::disorder(pp, dx);
+                rec.disorder = observe::disorder(pp, dx);
             }
-            snapshots.next();
+            rec.snapshots_taken += 1;
         }
-        if t >= next_sample * (1.0 - 1e-12) {
+        if t >= rec.next_sample * (1.0 - 1e-12) {
             let iso = isotherm_depth(pp, lo, columns, dx, tm, &mut columns_scratch);
-            if iso > deepest_isotherm {
-                deepest_isotherm = iso;
-                deepest_time = t;
+            if iso > rec.deepest_isotherm {
+                rec.deepest_isotherm = iso;
+                rec.deepest_time = t;
             }
             let ever = slab::melt_depth(pp, &phase);
             let eb = sim.energy_balance().map_or(f64::NAN, |b| b.error());
-            out.timeseries.push(
+            rec.rows.push((
                 t,
-                name,
                 vec![
                     hottest,
                     iso,
                     ever,
                     fluid as f64,
-                    max_speed,
+                    rec.max_speed,
                     density_error,
                     eb,
                 ],
-            );
-            history.push((t, hottest, iso));
-            next_sample += p.output_dt;
+            ));
+            rec.history.push((t, hottest, iso));
+            rec.next_sample += p.output_dt;
         }
         if ctx.vtk_due(name, sim.counters().steps) {
             let s = Instant::now();
@@ -607,18 +654,18 @@ fn run_variant(
             io += s.elapsed();
         }
         if t > p.pulse_duration && fluid == 0 {
-            resolidified = true;
+            rec.resolidified = true;
             break;
         }
         if t >= p.max_time * (1.0 - 1e-12) {
             break;
         }
         // Land exactly on the end of the pulse, the snapshot times and the samples.
-        let mut stop = p.max_time.min(next_sample.max(t));
+        let mut stop = p.max_time.min(rec.next_sample.max(t));
         if t < p.pulse_duration {
             stop = stop.min(p.pulse_duration);
         }
-        if let Some(&at_us) = snapshots.peek() {
+        if let Some(at_us) = SNAPSHOT_US.get(rec.snapshots_taken) {
             stop = stop.min(at_us * 1e-6);
         }
         if stop <= t {
@@ -626,11 +673,31 @@ fn run_variant(
         }
         sim.step_until(stop).map_err(CaseError::sim(name))?;
         ctx.progress
-            .update(sim.time(), sim.counters().steps - steps0);
+            .update(sim.time(), sim.counters().steps - leg.first_step);
+        ctx.save_if_due(&leg, &sim, leg.wall_before + started.elapsed() - io)?;
+    }
+    let wall = leg.wall_before + started.elapsed() - io;
+    ctx.end_leg(&leg, &sim, wall)?;
+    let steps = sim.counters().steps - leg.first_step;
+    let Record {
+        melt_onset,
+        peak_at_pulse_end,
+        deepest_time,
+        deepest_isotherm,
+        max_speed,
+        max_density_error,
+        max_temperature,
+        mut frames,
+        history,
+        resolidified,
+        disorder,
+        rows,
+        ..
+    } = leg.record;
+    for (t, values) in rows {
+        out.timeseries.push(t, name, values);
     }
     frames.push(Frame::of(&sim));
-    let wall = started.elapsed() - io;
-    let steps = sim.counters().steps - steps0;
     let sp = sim.particles();
     let max_t = sp
         .max_temperature

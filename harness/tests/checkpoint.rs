@@ -1,0 +1,238 @@
+//! Checkpoint and resume through the command line: a run killed (SIGKILL, no clean-up) while
+//! it writes checkpoints, resumed, writes metrics, time series, ParaView snapshots and plots
+//! bitwise those of a run that never stopped; a truncated, corrupt or other-version
+//! checkpoint, or none, is refused with exit status 2 and nothing written.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_harness");
+
+/// A short dam break (every variant of the case, to T = 1.2): long enough to be killed in
+/// the middle of a leg, short enough for CI.
+const RUN: &[&str] = &[
+    "run",
+    "dam-break",
+    "--profile",
+    "quick",
+    "--set",
+    "end_time=0.1",
+    "--vtk-every",
+    "40",
+    "-q",
+    "--threads",
+    "2",
+];
+
+fn harness(args: &[&str]) -> (i32, String) {
+    let o = Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("the harness runs");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = RUN.to_vec();
+    a.extend_from_slice(&["--out", out]);
+    a.extend_from_slice(extra);
+    a
+}
+
+/// Every file under `dir`, relative, with its bytes.
+fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push((
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                ));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The files of a case's report with what depends on the machine taken out: the wall-time
+/// rows of `metrics.csv` (unit s, particle-steps per second), `params.json`'s wall time and
+/// git state, and the README (it quotes the wall times).
+fn comparable(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    files(dir)
+        .into_iter()
+        .map(|(p, bytes)| {
+            let name = p.to_string_lossy().to_string();
+            let text = || String::from_utf8(bytes.clone()).unwrap();
+            let bytes = if name == "metrics.csv" {
+                text()
+                    .lines()
+                    .filter(|l| !l.contains(",s,") && !l.contains(",particle_steps_per_s,"))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+                    .into_bytes()
+            } else if name == "params.json" {
+                let mut v: serde_json::Value = serde_json::from_str(&text()).unwrap();
+                let o = v.as_object_mut().unwrap();
+                o.remove("wall_time_s");
+                o.remove("git");
+                serde_json::to_vec_pretty(&v).unwrap()
+            } else {
+                bytes
+            };
+            (p, bytes)
+        })
+        .collect()
+}
+
+/// Starts the run with checkpoints every 0.2 s, waits for its first checkpoint and kills the
+/// process (SIGKILL) while it is still running. Returns the partial directory.
+fn killed_run(out: &Path) -> PathBuf {
+    let out_s = out.to_str().unwrap();
+    let mut child = Command::new(BIN)
+        .args(run_args(out_s, &["--checkpoint-every", "0.2"]))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let partial = out.join(".dam-break.partial");
+    let file = partial.join("checkpoint.bin");
+    let t0 = Instant::now();
+    while !file.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before its first checkpoint"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(300), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Let it write a few more and step on past the last.
+    std::thread::sleep(Duration::from_millis(700));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the run ended before it was killed: nothing to resume"
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(file.exists());
+    assert!(
+        !out.join("dam-break").exists(),
+        "a killed run has no report"
+    );
+    partial
+}
+
+#[test]
+fn a_killed_run_resumes_bitwise() {
+    let dir = tempfile::tempdir().unwrap();
+    let straight = dir.path().join("straight");
+    let (code, err) = harness(&run_args(straight.to_str().unwrap(), &[]));
+    assert!(code == 0 || code == 1, "{err}");
+
+    let resumed = dir.path().join("resumed");
+    let partial = killed_run(&resumed);
+    // Keep a copy of the checkpoint for the refusals below.
+    let saved = std::fs::read(partial.join("checkpoint.bin")).unwrap();
+    let (rcode, err) = harness(&["resume", resumed.join("dam-break").to_str().unwrap(), "-q"]);
+    assert_eq!(rcode, code, "{err}");
+    assert!(
+        !partial.exists(),
+        "the completed run removes its partial directory"
+    );
+    assert!(!resumed.join("dam-break").join("checkpoint.bin").exists());
+    let a = comparable(&straight.join("dam-break"));
+    let b = comparable(&resumed.join("dam-break"));
+    let names = |v: &[(PathBuf, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&a), names(&b));
+    assert!(
+        a.iter().any(|f| f.0.starts_with("vtk")),
+        "snapshots compared"
+    );
+    for ((p, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{} differs after the resume", p.display());
+    }
+
+    refusals(dir.path(), &saved);
+}
+
+/// Resuming `bytes` as the checkpoint of a fresh directory: exit 2, the message, no report.
+fn assert_refused(root: &Path, name: &str, bytes: &[u8], needle: &str) {
+    let out = root.join(name);
+    let partial = out.join(".dam-break.partial");
+    std::fs::create_dir_all(&partial).unwrap();
+    std::fs::write(partial.join("checkpoint.bin"), bytes).unwrap();
+    let (code, err) = harness(&["resume", out.join("dam-break").to_str().unwrap(), "-q"]);
+    assert_eq!(code, 2, "{name}: {err}");
+    assert!(err.contains(needle), "{name}: `{err}` lacks `{needle}`");
+    assert!(
+        !out.join("dam-break").exists(),
+        "{name}: a report was written"
+    );
+    assert!(
+        partial.join("checkpoint.bin").exists(),
+        "{name}: the refused checkpoint is left for inspection"
+    );
+}
+
+fn refusals(root: &Path, good: &[u8]) {
+    let (code, err) = harness(&["resume", root.join("none/dam-break").to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no checkpoint"), "{err}");
+
+    assert_refused(root, "truncated", &good[..good.len() - 1000], "truncated");
+    assert_refused(root, "cut-header", &good[..20], "truncated");
+    let mut flipped = good.to_vec();
+    let k = flipped.len() - 5000;
+    flipped[k] ^= 0x01;
+    assert_refused(root, "flipped", &flipped, "CRC-32");
+    assert_refused(root, "not-a-checkpoint", b"{\"dx\": 1}", "magic");
+
+    // Another build: the header names another harness.
+    let len = u32::from_le_bytes(good[8..12].try_into().unwrap()) as usize;
+    let mut header: serde_json::Value = serde_json::from_slice(&good[12..12 + len]).unwrap();
+    header["harness"] = "0.0.1 (0000000)".into();
+    let head = serde_json::to_vec(&header).unwrap();
+    let mut other = good[..8].to_vec();
+    other.extend_from_slice(&(head.len() as u32).to_le_bytes());
+    other.extend_from_slice(&head);
+    other.extend_from_slice(&good[12 + len..]);
+    assert_refused(
+        root,
+        "other-version",
+        &other,
+        "written by harness 0.0.1 (0000000)",
+    );
+    let mut format = header.clone();
+    format["format"] = 99.into();
+    let head = serde_json::to_vec(&format).unwrap();
+    let mut other = good[..8].to_vec();
+    other.extend_from_slice(&(head.len() as u32).to_le_bytes());
+    other.extend_from_slice(&head);
+    other.extend_from_slice(&good[12 + len..]);
+    assert_refused(root, "other-format", &other, "format is 99");
+}
+
+#[test]
+fn a_bad_checkpoint_interval_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    for bad in [
+        "--checkpoint-every=-1",
+        "--checkpoint-every=nan",
+        "--checkpoint-every=1e9",
+    ] {
+        let (code, err) = harness(&run_args(out.to_str().unwrap(), &[bad]));
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(err.contains("--checkpoint-every"), "{bad}: {err}");
+        assert!(!out.exists());
+    }
+}
