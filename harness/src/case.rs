@@ -258,6 +258,11 @@ pub trait Case: Sync + Send {
     /// The estimated particles (fluid and walls) of the largest scene a run with these
     /// resolved parameters builds (see [`crate::size`]).
     fn particles(&self, params: &Value) -> anyhow::Result<f64>;
+    /// The warnings of the case's consistency check for resolved parameters (a sound speed low
+    /// for the expected speed...: [`crate::consistency`]); the run goes on with them.
+    fn warnings(&self, _params: &Value) -> Vec<String> {
+        Vec::new()
+    }
     /// Runs with resolved parameters (as returned by [`Case::resolve`]).
     fn run(&self, params: &Value, ctx: &mut RunContext) -> Result<CaseOutput, CaseError>;
     /// How the report compares its schemes and how the convergence study varies its
@@ -344,6 +349,11 @@ impl<P: ParamSet> Case for CaseDef<P> {
             anyhow::anyhow!("resolved parameters of {} do not deserialise: {e}", self.id)
         })?;
         Ok((self.particles)(&p))
+    }
+    fn warnings(&self, params: &Value) -> Vec<String> {
+        serde_json::from_value::<P>(params.clone())
+            .map(|p| params::warnings(&p))
+            .unwrap_or_default()
     }
     fn run(&self, params: &Value, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
         let p: P = serde_json::from_value(params.clone()).map_err(|e| {

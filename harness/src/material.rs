@@ -153,30 +153,49 @@ pub fn load(value: &str) -> Result<Material, MaterialFileError> {
 
 /// Reads and checks a material file.
 pub fn load_file(path: &Path) -> Result<Material, MaterialFileError> {
+    let text = std::fs::read_to_string(path).map_err(|e| MaterialFileError {
+        path: path.to_path_buf(),
+        field: String::new(),
+        message: format!(
+            "cannot be read ({e}); a material is a name of reference-data/materials/ ({}) \
+             or a path to a .json file",
+            NAMES.join(", ")
+        ),
+    })?;
+    parse(path, &text)
+}
+
+/// Checks the text of a material file (`path` names it in the errors).
+pub fn parse(path: &Path, text: &str) -> Result<Material, MaterialFileError> {
     let err = |field: &str, message: String| MaterialFileError {
         path: path.to_path_buf(),
         field: field.into(),
         message,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        err(
-            "",
-            format!(
-                "cannot be read ({e}); a material is a name of reference-data/materials/ ({}) \
-                 or a path to a .json file",
-                NAMES.join(", ")
-            ),
-        )
-    })?;
-    let file: MaterialFile = serde_json::from_str(&text).map_err(|e| {
-        let msg = e.to_string();
-        // serde names the missing or unknown field in its message; pass it on as the field.
-        let field = msg
+    let file: MaterialFile = serde_path_to_error::deserialize(
+        &mut serde_json::Deserializer::from_str(text),
+    )
+    .map_err(|e| {
+        let msg = e.inner().to_string();
+        // serde names a missing or unknown field in its message (the path is then the
+        // object that has or lacks it); any other error is at the path.
+        let named = msg
             .split('`')
             .nth(1)
             .filter(|_| msg.contains("field"))
-            .unwrap_or("")
-            .to_string();
+            .map(|k| {
+                if k.is_empty() {
+                    "\"\"".to_string()
+                } else {
+                    k.to_string()
+                }
+            });
+        let at = e.path().to_string();
+        let field = if at.is_empty() || at == "." {
+            named.unwrap_or_default()
+        } else {
+            at
+        };
         err(&field, msg)
     })?;
     let [t_lo, t_hi] = file.temperature_range;

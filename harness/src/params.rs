@@ -161,6 +161,11 @@ pub trait ParamSet:
 {
     /// The spec of every key, in declaration order.
     fn specs() -> Vec<ParamSpec>;
+    /// The case-level consistency check of values each inside its range ([`crate::consistency`]):
+    /// a refusal naming the key and its range given the others, or warnings. None by default.
+    fn check(&self) -> crate::consistency::Checked {
+        Ok(Vec::new())
+    }
 }
 
 /// A bad parameter.
@@ -241,7 +246,9 @@ pub fn assignments(set: &Map<String, Value>) -> String {
         .join(", ")
 }
 
-/// Declares a parameter struct with its defaults, units and allowed ranges.
+/// Declares a parameter struct with its defaults, units and allowed ranges, and optionally the
+/// case-level consistency check ([`ParamSet::check`]) after the struct: `check = FUNCTION;`,
+/// a `fn(&Struct) -> consistency::Checked`.
 ///
 /// ```text
 /// case_params! {
@@ -250,6 +257,7 @@ pub fn assignments(set: &Map<String, Value>) -> String {
 ///         /// Initial particle spacing.
 ///         dx: f64 = 0.005, "m", Allowed::positive();
 ///     }
+///     check = consistency;
 /// }
 /// ```
 #[macro_export]
@@ -262,6 +270,7 @@ macro_rules! case_params {
                 $field:ident : $ty:ty = $default:expr, $unit:literal, $allowed:expr;
             )*
         }
+        $(check = $check:path;)?
     ) => {
         $(#[$meta])*
         #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -285,6 +294,11 @@ macro_rules! case_params {
                     },
                 )*]
             }
+            $(
+                fn check(&self) -> $crate::consistency::Checked {
+                    $check(self)
+                }
+            )?
         }
     };
 }
@@ -406,7 +420,20 @@ pub fn resolve<P: ParamSet>(case: &str, layers: &[Map<String, Value>]) -> Result
             }
         }
     }
+    params.check().map_err(|e| ParamError::BadValue {
+        case: case.into(),
+        key: e.key.into(),
+        value: e.value.to_string(),
+        reason: e.reason,
+        allowed: e.allowed,
+    })?;
     Ok(params)
+}
+
+/// The warnings of the consistency check of resolved parameters ([`ParamSet::check`]); a
+/// refused set has none (it never resolves).
+pub fn warnings<P: ParamSet>(params: &P) -> Vec<String> {
+    params.check().unwrap_or_default()
 }
 
 /// Reads a `--params` file: a JSON object of overrides.

@@ -352,6 +352,9 @@ impl<C: Case> Case for Reported<C> {
     fn particles(&self, params: &Value) -> anyhow::Result<f64> {
         self.case.particles(params)
     }
+    fn warnings(&self, params: &Value) -> Vec<String> {
+        self.case.warnings(params)
+    }
     fn run(&self, params: &Value, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
         self.case.run(params, ctx)
     }
@@ -392,6 +395,10 @@ pub struct RunMeta {
     /// Every parameter not at the case's own default: `{"value": .., "default": ..}`.
     #[serde(default)]
     pub non_default: BTreeMap<String, NonDefault>,
+    /// The case's remarks on the run (absent in older reports): the warnings of the consistency
+    /// check ([`crate::consistency`]) begin with `warning: `.
+    #[serde(default)]
+    pub notes: Vec<String>,
 }
 
 /// A parameter of a run that is not at the case's own default.
@@ -1104,6 +1111,13 @@ fn render_case(
             s,
             "Parameters not at the case's defaults: {}.\n",
             items.join(", ")
+        );
+    }
+    for w in m.notes.iter().filter(|n| n.starts_with("warning: ")) {
+        let _ = writeln!(
+            s,
+            "**Warning** (the parameters' consistency check): {}\n",
+            &w[9..]
         );
     }
     s.push_str("| variant | metric | value | unit | reference | threshold | pass |\n");

@@ -288,6 +288,12 @@ pub(crate) fn run_one(
         Parameters::Overridden
     };
     let git = GitState::of_workspace();
+    // A parameter set that resolved but looks physically doubtful (crate::consistency): said
+    // now, and kept in the notes of the report.
+    let warnings = case.warnings(params);
+    for w in &warnings {
+        eprintln!("warning: case {}: {w}", case.id());
+    }
     let staging = Staging::new(&opts.out, case.id()).context("creating the output directory")?;
     let mut ctx = RunContext {
         case: case.id(),
@@ -326,6 +332,8 @@ pub(crate) fn run_one(
             });
         }
     };
+    out.notes
+        .splice(0..0, warnings.iter().map(|w| format!("warning: {w}")));
     let rows = finish_rows(case.id(), &mut out, &ctx, opts.profile, parameters);
     let vtk = ctx.vtk.as_ref().map(VtkWriter::records);
     let meta = RunRecord {
@@ -441,6 +449,7 @@ fn write_case_files(
         "params": params,
         "plots": out.plots,
         "tables": out.tables,
+        "notes": out.notes,
     });
     if let Some(v) = run.vtk {
         meta["vtk"] = serde_json::to_value(v)?;

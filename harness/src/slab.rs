@@ -87,15 +87,17 @@ impl SlabLayout {
         self.rows as f64 * self.dx
     }
 
-    /// Particles of the scene, walls included.
+    /// Particles of the scene, walls included; saturating at `usize::MAX` (a layout from
+    /// absurd parameters, which the particle limit then refuses, must not wrap round to a small
+    /// count).
     pub fn particle_count(&self) -> usize {
         let sides = usize::from(self.mirror_left) + usize::from(self.mirror_right);
-        let material = self.columns * self.rows;
-        let mirrors = sides * WALL_LAYERS * self.rows;
-        let top = self
-            .held_top
-            .map_or(0, |_| WALL_LAYERS * (self.columns + sides * WALL_LAYERS));
-        material + mirrors + top
+        let material = self.columns.saturating_mul(self.rows);
+        let mirrors = (sides * WALL_LAYERS).saturating_mul(self.rows);
+        let top = self.held_top.map_or(0, |_| {
+            WALL_LAYERS.saturating_mul(self.columns.saturating_add(sides * WALL_LAYERS))
+        });
+        material.saturating_add(mirrors).saturating_add(top)
     }
 
     /// The particles: material first (index = row-major lattice order, top row last), at

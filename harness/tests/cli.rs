@@ -234,3 +234,144 @@ fn describe_writes_defaults_that_run_accepts() {
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     assert_eq!(v["dx"], serde_json::json!(0.0073));
 }
+
+#[test]
+fn a_laser_centred_outside_the_target_is_refused() {
+    assert_rejected(
+        &[
+            "run",
+            "texturing-ti6al4v",
+            "--profile",
+            "quick",
+            "--set",
+            "beam_centre=2e-4",
+        ],
+        &[
+            "`beam_centre`",
+            "texturing-ti6al4v",
+            "outside the target",
+            "[-0.0001, 0.0001] m",
+        ],
+    );
+    // The target's half width is the other parameter of the range.
+    assert_rejected(
+        &[
+            "run",
+            "texturing-ti6al4v",
+            "--set",
+            "half_width=5e-5",
+            "--set",
+            "beam_centre=-6e-5",
+        ],
+        &["`beam_centre`", "[-0.00005, 0.00005] m"],
+    );
+}
+
+#[test]
+fn a_spacing_as_coarse_as_the_droplet_is_refused() {
+    // Square droplet of side 2 mm at dx = 1 mm: one spacing across its half side.
+    assert_rejected(
+        &[
+            "run",
+            "square-droplet",
+            "--set",
+            "dx=1e-3",
+            "--set",
+            "length=2e-3",
+        ],
+        &[
+            "`dx`",
+            "square-droplet",
+            "half the side, length / 2 = 0.001 m",
+            "fewer than 3",
+            "(0, 0.0003333333333333333] m",
+        ],
+    );
+    assert_rejected(
+        &[
+            "run",
+            "square-droplet",
+            "--set",
+            "shape=ellipse",
+            "--set",
+            "semi_b=5e-4",
+        ],
+        &["`dx`", "min(semi_a, semi_b) = 0.0005 m", "2.000 spacings"],
+    );
+    assert_rejected(
+        &[
+            "run",
+            "droplet-collision",
+            "--profile",
+            "quick",
+            "--set",
+            "r0=2e-3",
+        ],
+        &[
+            "`dx`",
+            "droplet-collision",
+            "r0 = 0.002 m",
+            "(0, 0.0006666666666666666] m",
+        ],
+    );
+    assert_rejected(
+        &["run", "droplet-drift", "--set", "radius=5e-4"],
+        &["`dx`", "droplet-drift", "radius = 0.0005 m"],
+    );
+    assert_rejected(
+        &["run", "dam-break", "--set", "a=0.02", "--set", "dx=0.005"],
+        &["`dx`", "dam-break", "a / 2 = 0.01 m"],
+    );
+}
+
+#[test]
+fn a_low_sound_speed_warns_with_its_estimate_and_the_run_goes_on() {
+    // The capillary speed of droplet-drift's droplet is sqrt(sigma / (rho0 R)) = 3.16 m/s:
+    // at c0 = 9 m/s the estimate (U / c0)^2 = 0.123 passes the limit 0.1. A few steps only.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("reports");
+    let (code, stdout, err) = harness(
+        &[
+            "--quiet",
+            "run",
+            "droplet-drift",
+            "--profile",
+            "quick",
+            "--set",
+            "c0=9",
+            "--set",
+            "end_time=2e-4",
+            "--set",
+            r#"schemes=["geometric"]"#,
+        ],
+        &out,
+    );
+    assert_ne!(code, 2, "{stdout}{err}");
+    let needle = "(U / c0)^2 = 0.123";
+    assert!(
+        err.contains("warning: case droplet-drift: the sound speed c0 = 9 m/s")
+            && err.contains(needle),
+        "{err}"
+    );
+    assert!(
+        stdout.contains("note: warning: the sound speed"),
+        "{stdout}"
+    );
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("droplet-drift/params.json")).unwrap(),
+    )
+    .unwrap();
+    let notes = meta["notes"].as_array().unwrap();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.as_str().unwrap().starts_with("warning: ")
+                && n.as_str().unwrap().contains(needle)),
+        "{notes:?}"
+    );
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(
+        readme.contains("**Warning**") && readme.contains(needle),
+        "{readme}"
+    );
+}

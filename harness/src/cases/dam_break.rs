@@ -11,6 +11,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -62,6 +63,24 @@ case_params! {
         /// Barrier forces (Eqs. 54-55) with the shifting variants.
         shifting_barrier: bool = false, "-", Allowed::Any;
     }
+    check = consistency;
+}
+
+/// The consistency check: the spacing against half the column's width, and the sound speed
+/// against the speed of a fall from the column's height, sqrt(2 g 2a) (the surge front's
+/// scale).
+fn consistency(p: &DamBreakParams) -> Checked {
+    consistency::body_resolution(
+        p.dx,
+        0.5 * p.a,
+        &format!("half the column's width, a / 2 = {} m", 0.5 * p.a),
+    )?;
+    let u = (2.0 * p.gravity * 2.0 * p.a).sqrt();
+    Ok(
+        consistency::sound_speed(p.c0, u, "sqrt(2 g H), H = 2a", p.density_error_limit)
+            .into_iter()
+            .collect(),
+    )
 }
 
 fn profile(p: Profile) -> Value {

@@ -25,6 +25,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -75,6 +76,29 @@ case_params! {
         /// Barrier forces (Eqs. 54-55) with the shifting variants (off: see square-droplet's README).
         shifting_barrier: bool = false, "-", Allowed::Any;
     }
+    check = consistency;
+}
+
+/// The consistency check: the spacing against the droplet radius, and the sound speed against
+/// the faster of the impact (the largest initial speed 2 U0, at the far edges) and the capillary
+/// speed sqrt(sigma / (rho0 r0)).
+fn consistency(p: &DropletCollisionParams) -> Checked {
+    consistency::body_resolution(p.dx, p.r0, &format!("the droplet radius r0 = {} m", p.r0))?;
+    let capillary = consistency::capillary_speed(p.sigma, p.rho0, p.r0);
+    let (u, how) = if 2.0 * p.u0 >= capillary {
+        (2.0 * p.u0, "the largest initial speed 2 u0".to_string())
+    } else {
+        (
+            capillary,
+            "the capillary speed sqrt(sigma / (rho0 r0)), above the largest initial speed 2 u0"
+                .to_string(),
+        )
+    };
+    Ok(
+        consistency::sound_speed(p.c0, u, &how, p.density_error_limit)
+            .into_iter()
+            .collect(),
+    )
 }
 
 fn profile(p: Profile) -> Value {

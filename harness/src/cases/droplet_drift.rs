@@ -16,6 +16,7 @@ use serde_json::{Value, json};
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
 use crate::cases::droplet_collision::{DensityPeak, droplet_fluid_of};
+use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::{Allowed, Bound};
 use crate::plot::{Legend, LineChart, Mark, Series};
@@ -60,6 +61,24 @@ case_params! {
         /// Stop when the relative density error passes this.
         density_error_limit: f64 = 0.1, "1", Allowed::open_closed(0.0, 1.0);
     }
+    check = consistency;
+}
+
+/// The consistency check: the spacing against the droplet radius, and the sound speed against
+/// the capillary speed sqrt(sigma / (rho0 R)).
+fn consistency(p: &DropletDriftParams) -> Checked {
+    consistency::body_resolution(
+        p.dx,
+        p.radius,
+        &format!("the droplet radius = {} m", p.radius),
+    )?;
+    let u = consistency::capillary_speed(p.sigma, p.rho0, p.radius);
+    let how = "the capillary speed sqrt(sigma / (rho0 radius))";
+    Ok(
+        consistency::sound_speed(p.c0, u, how, p.density_error_limit)
+            .into_iter()
+            .collect(),
+    )
 }
 
 fn profile(p: Profile) -> Value {

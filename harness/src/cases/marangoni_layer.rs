@@ -32,6 +32,7 @@ use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats,
 use crate::case_params;
 use crate::cases::droplet_collision::DensityPeak;
 use crate::cases::surface_gradient::SCHEME_NAMES;
+use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -82,6 +83,31 @@ case_params! {
         /// Stop when the density error passes this.
         density_error_limit: f64 = 0.1, "1", Allowed::open_closed(0.0, 1.0);
     }
+    check = consistency;
+}
+
+/// The consistency check: the sound speed against the faster of the analytic surface speed
+/// tau d / (4 mu) and sqrt(g d), whose square over c0^2 is the hydrostatic density error.
+fn consistency(p: &MarangoniLayerParams) -> Checked {
+    let a = Analytic {
+        d: p.depth,
+        tau: (p.dsigma_dt * p.temperature_gradient).abs(),
+        mu: p.mu,
+    };
+    let hydrostatic = (p.gravity * p.depth).sqrt();
+    let (u, how) = if a.surface_speed() >= hydrostatic {
+        (a.surface_speed(), "the surface speed tau d / (4 mu)")
+    } else {
+        (
+            hydrostatic,
+            "sqrt(g depth): (U / c0)^2 is the hydrostatic density error",
+        )
+    };
+    Ok(
+        consistency::sound_speed(p.c0, u, how, p.density_error_limit)
+            .into_iter()
+            .collect(),
+    )
 }
 
 fn profile(p: Profile) -> Value {

@@ -17,6 +17,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -83,6 +84,35 @@ case_params! {
         /// Barrier forces (Eqs. 54-55) with the shifting variants: off, as measured in the README (the droplet's particles settle with nearest neighbours at 0.83-0.9 dx, so the barrier of r_b* = 0.9 dx acts on half of them and carries part of the Laplace pressure).
         shifting_barrier: bool = false, "-", Allowed::Any;
     }
+    check = consistency;
+}
+
+/// The consistency check: the spacing against the droplet's smallest half-extent, and the sound
+/// speed against the capillary speed sqrt(sigma / (rho0 R_eq)) at which the corners move.
+fn consistency(p: &SquareDropletParams) -> Checked {
+    let (half, what) = match p.shape {
+        Shape::Square => (
+            0.5 * p.length,
+            format!("half the side, length / 2 = {} m", 0.5 * p.length),
+        ),
+        Shape::Circle => (p.radius, format!("the radius = {} m", p.radius)),
+        Shape::Ellipse => (
+            p.semi_a.min(p.semi_b),
+            format!(
+                "the smaller semi-axis, min(semi_a, semi_b) = {} m",
+                p.semi_a.min(p.semi_b)
+            ),
+        ),
+    };
+    consistency::body_resolution(p.dx, half, &what)?;
+    let r_eq = equivalent_radius(p);
+    let u = consistency::capillary_speed(p.sigma, p.rho0, r_eq);
+    let how = format!("the capillary speed sqrt(sigma / (rho0 R_eq)), R_eq = {r_eq:.4e} m");
+    Ok(
+        consistency::sound_speed(p.c0, u, &how, p.density_error_limit)
+            .into_iter()
+            .collect(),
+    )
 }
 
 fn profile(p: Profile) -> Value {

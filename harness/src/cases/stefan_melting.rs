@@ -108,7 +108,7 @@ fn layout(p: &StefanMeltingParams, tw: f64, held_walls: HeldWalls) -> SlabLayout
     SlabLayout {
         dx: p.dx,
         columns: 4,
-        rows: (1.25 * p.front_depth / p.dx).ceil() as usize + 3,
+        rows: ((1.25 * p.front_depth / p.dx).ceil() as usize).saturating_add(3),
         mirror_left: true,
         mirror_right: true,
         held_top: Some(tw),

@@ -46,6 +46,7 @@ use std::time::{Duration, Instant};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -170,6 +171,30 @@ case_params! {
         /// Stop when the relative density error of a fluid particle passes this (the paper keeps it under 3 %, the gate `max_density_error`).
         density_error_limit: f64 = 0.1, "1", Allowed::open_closed(0.0, 1.0);
     }
+    check = consistency;
+}
+
+/// The consistency check: the beam centred on the target, and the spacing against the
+/// target's depth and half width.
+fn consistency(p: &TexturingParams) -> Checked {
+    consistency::inside(
+        "beam_centre",
+        p.beam_centre,
+        -p.half_width,
+        p.half_width,
+        "m",
+        &format!(
+            "the target, from -half_width to half_width (half_width = {} m)",
+            p.half_width
+        ),
+    )?;
+    let half = p.depth.min(p.half_width);
+    consistency::body_resolution(
+        p.dx,
+        half,
+        &format!("the target's depth or half width, the smaller = {half} m"),
+    )?;
+    Ok(Vec::new())
 }
 
 fn profile(p: Profile) -> Value {
@@ -213,8 +238,10 @@ fn lattice(p: &TexturingParams) -> (usize, usize) {
 
 fn scene_particles(p: &TexturingParams) -> f64 {
     let (c, r) = lattice(p);
-    let l = WALL_LAYERS;
-    ((c + 2 * l) * (r + l)) as f64
+    let l = WALL_LAYERS as f64;
+    // In f64: from absurd sizes the counts saturate at usize::MAX, and the product must not
+    // wrap round to a small number that the particle limit lets through.
+    (c as f64 + 2.0 * l) * (r as f64 + l)
 }
 
 /// The target: material on the lattice, solid at `t0`, then the Dirichlet walls.
