@@ -34,7 +34,13 @@ fuzz_target!(|data: &[u8]| {
         match case.resolve(profile, &layers) {
             Ok(v) => {
                 for s in &specs {
-                    assert!(s.allowed.admits(&v[s.key]), "{} {} = {}", case.id(), s.key, v[s.key]);
+                    assert!(
+                        s.allowed.admits(&v[s.key]),
+                        "{} {} = {}",
+                        case.id(),
+                        s.key,
+                        v[s.key]
+                    );
                 }
                 let _ = case.warnings(&v);
             }
