@@ -11,6 +11,7 @@ pub mod case;
 pub mod cases;
 pub mod checkpoint;
 pub mod cli;
+pub mod consistency;
 pub mod convergence;
 pub mod material;
 pub mod metrics;

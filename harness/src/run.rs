@@ -296,6 +296,12 @@ pub(crate) fn run_one(
         Parameters::Overridden
     };
     let git = GitState::of_workspace();
+    // A parameter set that resolved but looks physically doubtful (crate::consistency): said
+    // now, and kept in the notes of the report.
+    let warnings = case.warnings(params);
+    for w in &warnings {
+        eprintln!("warning: case {}: {w}", case.id());
+    }
     let staging = match (&resumed, opts.checkpoint_every) {
         (Some(_), _) => Staging::reopen(&opts.out, case.id()),
         (None, Some(_)) => Staging::partial(&opts.out, case.id()),
@@ -363,6 +369,8 @@ pub(crate) fn run_one(
         eprintln!("note: {note}");
         out.notes.push(note);
     }
+    out.notes
+        .splice(0..0, warnings.iter().map(|w| format!("warning: {w}")));
     let rows = finish_rows(case.id(), &mut out, &ctx, opts.profile, parameters);
     let vtk = ctx.vtk.as_ref().map(VtkWriter::records);
     let meta = RunRecord {
@@ -482,6 +490,7 @@ fn write_case_files(
         "params": params,
         "plots": out.plots,
         "tables": out.tables,
+        "notes": out.notes,
     });
     if let Some(v) = run.vtk {
         meta["vtk"] = serde_json::to_value(v)?;
