@@ -154,6 +154,16 @@ pub struct CurvatureOptions {
     /// `geometric-fit`: the fitted curve (the circle: exact on a circle, where the parabola
     /// is biased by +4 % at R/dx = 10 with a 4h stencil).
     pub fit_form: FitForm,
+    /// `geometric`: the largest |kappa| the scheme returns, in units of 1/h (`None`, the
+    /// default: no bound, Eq. 24 as printed). The circle through a particle and its two side
+    /// means of Eq. (23) resolves no radius below the kernel support, and on a lattice
+    /// staircase it reads 2-14 times 1/R (circle-curvature README); a single particle that
+    /// sticks out of the lattice (the tip of a lattice ellipse, a square's corner) gets
+    /// kappa h near 1 and a capillary pressure many times the Laplace pressure
+    /// (`reference-data/stress-ellipse/README.md`). A bound of 0.5 (a radius of 2h, the
+    /// stencil's) leaves every surface whose circle of Eq. (24) has a radius above 2h bitwise
+    /// unchanged.
+    pub geometric_max_curvature_h: Option<f64>,
     /// `geometric-fit`: the fitted curve passes through particle i; otherwise (the default)
     /// i is one more data point and the curve may pass beside it, which halves the scatter
     /// on noisy and lattice surfaces (a pinned curve carries the full position error of i).
@@ -164,6 +174,7 @@ impl Default for CurvatureOptions {
     fn default() -> Self {
         Self {
             geometric_radius_h: 2.0,
+            geometric_max_curvature_h: None,
             normal_cutoff_h: 0.01,
             ccsf_lambda_switch: 0.7,
             ccsf_normal_threshold: 0.1,
@@ -183,6 +194,17 @@ pub struct Curvature {
     pub kappa: f64,
     /// Inward unit normal used by the force (zero where undefined).
     pub normal: Vec2,
+}
+
+impl Curvature {
+    /// The curvature with |kappa| at most `max` (1/m), the normal unchanged.
+    #[inline]
+    pub fn bounded(self, max: f64) -> Self {
+        Self {
+            kappa: self.kappa.clamp(-max, max),
+            normal: self.normal,
+        }
+    }
 }
 
 /// Eq. (24): the circle through r_i and the two side means p1, p2.
@@ -311,7 +333,13 @@ pub fn curvature<K: SphKernel>(
         CurvatureScheme::Ccsf => ccsf(kernel, options, input, out),
         CurvatureScheme::Geometric => {
             let radius = options.geometric_radius_h * kernel.h();
-            surface_only(out, &|i| geometric(i, input, radius));
+            match options.geometric_max_curvature_h {
+                None => surface_only(out, &|i| geometric(i, input, radius)),
+                Some(bound) => {
+                    let max = bound / kernel.h();
+                    surface_only(out, &|i| geometric(i, input, radius).bounded(max))
+                }
+            }
         }
         CurvatureScheme::GeometricFit => {
             let fit = FitSettings::new(kernel, options);
@@ -1003,6 +1031,47 @@ mod tests {
                 c[i].kappa * r
             );
         }
+    }
+
+    #[test]
+    fn the_bound_on_the_geometric_curvature_caps_a_lattice_tip_and_leaves_a_ring_unchanged() {
+        let dx = 1.0;
+        let h = 1.5 * dx;
+        let bounded = CurvatureOptions {
+            geometric_max_curvature_h: Some(0.5),
+            ..CurvatureOptions::default()
+        };
+        // The lattice ellipse of stress-ellipse (semi-axes 22 dx and 18 dx): its tip (22 dx, 0)
+        // sticks out of the column x = 21 dx, which holds y = -5 dx ..= 5 dx.
+        let (a, b) = (22.0 * dx, 18.0 * dx);
+        let pts: Vec<Vec2> = (-22..=22)
+            .flat_map(|j| (-22..=22).map(move |i| Vec2::new(i as f64 * dx, j as f64 * dx)))
+            .filter(|x| (x.x / a).powi(2) + (x.y / b).powi(2) <= 1.0)
+            .collect();
+        let s = Scene::new(&pts, dx);
+        let tip = pts.iter().position(|x| *x == Vec2::new(a, 0.0)).unwrap();
+        assert!(s.surface().contains(&tip));
+        let paper = s.eval(CurvatureScheme::Geometric, &CurvatureOptions::default());
+        let capped = s.eval(CurvatureScheme::Geometric, &bounded);
+        // The tip's surface neighbours within 2h = 3 dx are (21, +-1) and (21, +-2) dx: side
+        // means (21, +-1.5) dx, and the circle of Eq. (24) through them and the tip has
+        // kappa = 2 / (1 + 1.5^2) / dx = 8/13 / dx, 9 times the ellipse's a / b^2 = 0.068 / dx.
+        assert!((paper[tip].kappa * dx - 8.0 / 13.0).abs() < 1e-12);
+        assert!(paper[tip].kappa > 9.0 * a / (b * b));
+        assert_eq!(capped[tip].kappa, 0.5 / h);
+        assert_eq!(capped[tip].normal, paper[tip].normal);
+        for (c, p) in capped.iter().zip(&paper) {
+            assert!(c.kappa.abs() <= 0.5 / h);
+            if p.kappa.abs() <= 0.5 / h {
+                assert_eq!(c, p);
+            }
+        }
+        // On an exact ring of radius 20 dx (kappa h = 7/6 x 0.075) nothing changes, bit for bit.
+        let ring = Scene::new(&ring_disc(Vec2::zeros(), 20.0 * dx, dx), dx);
+        assert_eq!(
+            ring.eval(CurvatureScheme::Geometric, &bounded),
+            ring.eval(CurvatureScheme::Geometric, &CurvatureOptions::default())
+        );
     }
 
     #[test]
