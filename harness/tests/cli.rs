@@ -119,6 +119,13 @@ const HUGE: &[(&str, &[&str])] = &[
     ("stefan-melting", &["front_depth=1"]),
     ("moving-source", &["dx_over_length=0.01", "time_factor=10"]),
     ("texturing-ti6al4v", &["dx=1e-7", "half_width=1e-3"]),
+    ("stress-collision-fast", &["dx=1e-8"]),
+    ("stress-sigma", &["dx=1e-8"]),
+    ("stress-low-viscosity", &["dx=1e-8"]),
+    ("stress-droplet-fine", &["dx=1e-8"]),
+    ("stress-ellipse", &["dx=1e-8"]),
+    ("stress-ellipse-bounded", &["dx=1e-8"]),
+    ("stress-texturing-2x", &["dx=1e-7", "half_width=1e-3"]),
 ];
 
 #[test]

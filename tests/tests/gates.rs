@@ -148,6 +148,13 @@ case_tests! {
     stefan_melting => "stefan-melting",
     moving_source => "moving-source",
     texturing_ti6al4v => "texturing-ti6al4v",
+    stress_collision_fast => "stress-collision-fast",
+    stress_sigma => "stress-sigma",
+    stress_low_viscosity => "stress-low-viscosity",
+    stress_droplet_fine => "stress-droplet-fine",
+    stress_ellipse => "stress-ellipse",
+    stress_ellipse_bounded => "stress-ellipse-bounded",
+    stress_texturing_2x => "stress-texturing-2x",
 }
 
 #[test]

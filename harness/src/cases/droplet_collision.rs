@@ -25,6 +25,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::conservation;
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -72,6 +73,8 @@ case_params! {
         shifting_scheme: CurvatureScheme = CurvatureScheme::Geometric, "-", Allowed::OneOf(CurvatureScheme::NAMES);
         /// Mach number of the flow that sets alpha_s = Ma (Sun et al. 2017): the largest initial speed 2 U0 = 2 m/s over c0 = 50 m/s at the defaults.
         shifting_mach: f64 = 0.04, "1", Allowed::open_closed(0.0, 1.0);
+        /// Run the shifting variants (`shifting` with `shifting_scheme`); false runs `schemes` only.
+        shifting_variants: bool = true, "-", Allowed::Any;
         /// Barrier forces (Eqs. 54-55) with the shifting variants (off: see square-droplet's README).
         shifting_barrier: bool = false, "-", Allowed::Any;
     }
@@ -97,7 +100,7 @@ pub fn case() -> CaseDef<DropletCollisionParams> {
 }
 
 /// The particles of the two lattice discs.
-fn scene_particles(p: &DropletCollisionParams) -> f64 {
+pub(crate) fn scene_particles(p: &DropletCollisionParams) -> f64 {
     2.0 * crate::size::disc(p.r0, p.dx)
 }
 
@@ -218,7 +221,11 @@ struct Outcome {
     theory: Option<CapillaryMode>,
 }
 
-fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
+/// The case's run: every scheme of `schemes`, then the shifting variants.
+pub(crate) fn run(
+    p: &DropletCollisionParams,
+    ctx: &mut RunContext,
+) -> Result<CaseOutput, CaseError> {
     let paper: PaperNumbers = ctx.reference.json("paper.json")?;
     let mut ts = TimeSeries::new(&[
         "kinetic_energy_J_per_m",
@@ -228,8 +235,10 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
         "ixy_m2",
         "signed_deformation_1",
         "deformation_1",
-        "momentum_x_kg_per_s",
-        "momentum_y_kg_per_s",
+        conservation::MOMENTUM[0],
+        conservation::MOMENTUM[1],
+        conservation::ANGULAR_MOMENTUM,
+        conservation::MASS,
     ]);
     let mut out = CaseOutput::default();
     let mut outcomes = Vec::new();
@@ -239,7 +248,12 @@ fn run(p: &DropletCollisionParams, ctx: &mut RunContext) -> Result<CaseOutput, C
         }
     }
     let base = p.shifting_scheme.name();
-    for &run in &p.shifting {
+    let shifting: &[ShiftingRun] = if p.shifting_variants {
+        &p.shifting
+    } else {
+        &[]
+    };
+    for &run in shifting {
         let o = run_scheme(p, p.shifting_scheme, Some(run), &paper, ctx, &mut ts);
         if let Some(o) = out.keep_going(o)? {
             outcomes.push((run.variant(base), o));
@@ -438,7 +452,7 @@ fn run_scheme(
             let sp = s.particles();
             let (ixx, iyy, ixy) = observe::second_moments(sp);
             let (signed, anisotropy) = deformation(sp);
-            let m = observe::momentum(sp);
+            let [px, py, l, mass] = conservation::droplet_columns(sp);
             ts.push(
                 s.time(),
                 variant,
@@ -450,8 +464,10 @@ fn run_scheme(
                     ixy,
                     signed,
                     anisotropy,
-                    m.x,
-                    m.y,
+                    px,
+                    py,
+                    l,
+                    mass,
                 ],
             );
         },

@@ -15,6 +15,7 @@ pub mod moving_source;
 pub mod shifting_stress;
 pub mod square_droplet;
 pub mod stefan_melting;
+pub mod stress;
 pub mod surface_gradient;
 pub mod texturing;
 
@@ -51,6 +52,13 @@ pub fn registry() -> Vec<&'static dyn Case> {
                 leak(stefan_melting::case().with_report(stefan_melting::REPORT)),
                 leak(moving_source::case().with_report(moving_source::REPORT)),
                 leak(texturing::case().with_report(texturing::REPORT)),
+                leak(stress::collision_fast_case()),
+                leak(stress::sigma_case()),
+                leak(stress::low_viscosity_case()),
+                leak(stress::droplet_fine_case()),
+                leak(stress::ellipse_case()),
+                leak(stress::ellipse_bounded_case()),
+                leak(stress::texturing_2x_case()),
             ]
         })
         .clone()

@@ -17,6 +17,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::conservation;
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -80,6 +81,10 @@ case_params! {
         shifting_schemes: Vec<CurvatureScheme> = vec![CurvatureScheme::Geometric, CurvatureScheme::GeometricFit], "-", Allowed::OneOf(CurvatureScheme::NAMES);
         /// Mach number of the flow that sets alpha_s = Ma (Sun et al. 2017): the capillary speed sqrt(sigma / (rho0 R_eq)) = 0.094 m/s over c0 = 2 m/s at the defaults.
         shifting_mach: f64 = 0.047, "1", Allowed::open_closed(0.0, 1.0);
+        /// Run the shifting variants (`shifting` of each of `shifting_schemes`); false runs `schemes` only.
+        shifting_variants: bool = true, "-", Allowed::Any;
+        /// A bound on the geometric scheme's |kappa| in units of 1/h (0: none, Eq. 24 as printed): variant `geometric-bounded` instead of `geometric` (curvature.rs, `geometric_max_curvature_h`; stress-ellipse README).
+        geometric_curvature_bound_h: f64 = 0.0, "1", Allowed::non_negative();
         /// Barrier forces (Eqs. 54-55) with the shifting variants: off, as measured in the README (the droplet's particles settle with nearest neighbours at 0.83-0.9 dx, so the barrier of r_b* = 0.9 dx acts on half of them and carries part of the Laplace pressure).
         shifting_barrier: bool = false, "-", Allowed::Any;
     }
@@ -104,7 +109,7 @@ pub fn case() -> CaseDef<SquareDropletParams> {
 }
 
 /// The particles of [`droplet_points`].
-fn scene_particles(p: &SquareDropletParams) -> f64 {
+pub(crate) fn scene_particles(p: &SquareDropletParams) -> f64 {
     match p.shape {
         Shape::Square => ((p.length / p.dx).round() + 1.0).powi(2),
         Shape::Circle => crate::size::disc(p.radius, p.dx),
@@ -152,13 +157,28 @@ struct Outcome {
     state: Particles,
 }
 
-fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
+/// The variant name of `scheme`: its name, `geometric-bounded` for the geometric scheme with a
+/// bound on its curvature.
+pub fn scheme_variant(p: &SquareDropletParams, scheme: CurvatureScheme) -> &'static str {
+    if scheme == CurvatureScheme::Geometric && p.geometric_curvature_bound_h > 0.0 {
+        "geometric-bounded"
+    } else {
+        scheme.name()
+    }
+}
+
+/// The case's run: every scheme of `schemes`, then the shifting variants.
+pub(crate) fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
     let mut ts = TimeSeries::new(&[
         "kinetic_energy_J_per_m",
         "max_density_error_rel",
         "ixx_m2",
         "iyy_m2",
         "mean_pressure_Pa",
+        conservation::MOMENTUM[0],
+        conservation::MOMENTUM[1],
+        conservation::ANGULAR_MOMENTUM,
+        conservation::MASS,
     ]);
     let r_eq = equivalent_radius(p);
     let mut out = CaseOutput::default();
@@ -166,14 +186,19 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     for &scheme in &p.schemes {
         // A scheme that makes the droplet blow up is a result, not a harness failure.
         if let Some(o) = out.keep_going(run_scheme(p, scheme, None, ctx, &mut ts))? {
-            outcomes.push((scheme.name().to_string(), o));
+            outcomes.push((scheme_variant(p, scheme).to_string(), o));
         }
     }
-    for &scheme in &p.shifting_schemes {
+    let shifting_schemes: &[CurvatureScheme] = if p.shifting_variants {
+        &p.shifting_schemes
+    } else {
+        &[]
+    };
+    for &scheme in shifting_schemes {
         for &run in &p.shifting {
             let o = run_scheme(p, scheme, Some(run), ctx, &mut ts);
             if let Some(o) = out.keep_going(o)? {
-                outcomes.push((run.variant(scheme.name()), o));
+                outcomes.push((run.variant(scheme_variant(p, scheme)), o));
             }
         }
     }
@@ -186,7 +211,7 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
             .map(|(_, o)| o.metrics.clone())
     };
     let mut changes = Vec::new();
-    for base in p.shifting_schemes.iter().map(|s| s.name()) {
+    for base in shifting_schemes.iter().map(|&s| scheme_variant(p, s)) {
         if let (Some(off), Some(on)) = (rows_of(base), rows_of(&ShiftingRun::Nominal.variant(base)))
         {
             changes.extend(shifted::change_rows(
@@ -225,10 +250,11 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     );
     chart.legend = Legend::LowerLeft;
     // Half and twice alpha_s are in the metrics; they look like the nominal shifting here.
-    let half_double: Vec<String> = p
-        .shifting_schemes
+    let half_double: Vec<String> = shifting_schemes
         .iter()
-        .flat_map(|s| [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(s.name())))
+        .flat_map(|&s| {
+            [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(scheme_variant(p, s)))
+        })
         .collect();
     for (scheme, o) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
         let c = observe::centroid(&o.state);
@@ -307,6 +333,8 @@ pub fn scene(p: &SquareDropletParams, scheme: CurvatureScheme) -> (Particles, Ph
     let mut surface = SurfacePhysics::tension(p.sigma, scheme);
     if let Some(t) = surface.tension.as_mut() {
         t.delta = p.surface_delta.resolve(scheme);
+        t.options.geometric_max_curvature_h =
+            (p.geometric_curvature_bound_h > 0.0).then_some(p.geometric_curvature_bound_h);
     }
     physics.surface = Some(surface);
     physics.density_error_limit = Some(p.density_error_limit);
@@ -320,7 +348,7 @@ fn run_scheme(
     ctx: &mut RunContext,
     ts: &mut TimeSeries,
 ) -> Result<Outcome, CaseError> {
-    let variant = ShiftingRun::variant_of(shifting, scheme.name());
+    let variant = ShiftingRun::variant_of(shifting, scheme_variant(p, scheme));
     let variant = variant.as_str();
     let (particles, mut physics) = scene(p, scheme);
     if let Some(run) = shifting {
@@ -344,6 +372,7 @@ fn run_scheme(
                 .map(|i| sp.pressure[i])
                 .sum::<f64>()
                 / n;
+            let [px, py, l, m] = conservation::droplet_columns(sp);
             ts.push(
                 s.time(),
                 variant,
@@ -353,6 +382,10 @@ fn run_scheme(
                     ixx,
                     iyy,
                     mean_p,
+                    px,
+                    py,
+                    l,
+                    m,
                 ],
             );
         },

@@ -211,7 +211,7 @@ fn lattice(p: &TexturingParams) -> (usize, usize) {
     )
 }
 
-fn scene_particles(p: &TexturingParams) -> f64 {
+pub(crate) fn scene_particles(p: &TexturingParams) -> f64 {
     let (c, r) = lattice(p);
     let l = WALL_LAYERS;
     ((c + 2 * l) * (r + l)) as f64
@@ -464,7 +464,8 @@ struct Outcome {
     history: Vec<(f64, f64, f64)>,
 }
 
-fn run(p: &TexturingParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
+/// The case's run: every variant of `variants`.
+pub(crate) fn run(p: &TexturingParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
     let mat = crate::material::load(&p.material).map_err(|e| CaseError::Other(e.into()))?;
     let mut out = CaseOutput {
         timeseries: TimeSeries::new(&[
@@ -475,6 +476,7 @@ fn run(p: &TexturingParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseErro
             "max_speed_m_per_s",
             "density_error_1",
             "energy_balance_error_1",
+            crate::conservation::MASS,
         ]),
         ..Default::default()
     };
@@ -593,6 +595,7 @@ fn run_variant(
                     max_speed,
                     density_error,
                     eb,
+                    crate::conservation::material_mass(pp),
                 ],
             );
             history.push((t, hottest, iso));
