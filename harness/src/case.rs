@@ -181,24 +181,35 @@ impl CaseOutput {
         }
     }
 
-    /// Records a variant whose simulation stopped (a non-finite state, a density error above
-    /// the limit): the rows `completed` = 0 (reference 1) and `stopped_at_time_s`, and a note
-    /// with the message. The other variants of the case go on.
+    /// Records a variant whose simulation stopped (a monitor tripped: non-finite state,
+    /// density error, left the domain, time-step floor, wall penetration): the rows
+    /// `completed` = 0 (reference 1), `stopped_at_time_s`, and `stopped_by`, whose value is the
+    /// monitor's stable code ([`meltsph::SimulationError::code`]) and whose unit column is
+    /// the monitor's name ([`meltsph::SimulationError::monitor`]), and a note with the
+    /// message. The other variants of the case go on.
     pub fn record_stop(&mut self, variant: &str, error: &meltsph::SimulationError) {
-        let time = match error {
-            meltsph::SimulationError::NonFinite { time, .. }
-            | meltsph::SimulationError::DensityError { time, .. } => *time,
-            meltsph::SimulationError::InvalidScene(_) => 0.0,
-        };
         self.metrics.push(
             MetricRow::info(variant, crate::metrics::COMPLETED, 0.0, "1").with_reference(1.0),
         );
-        self.metrics
-            .push(MetricRow::info(variant, "stopped_at_time_s", time, "s"));
+        self.metrics.push(MetricRow::info(
+            variant,
+            "stopped_at_time_s",
+            error.time(),
+            "s",
+        ));
+        self.metrics.push(MetricRow::info(
+            variant,
+            STOPPED_BY,
+            error.code() as f64,
+            error.monitor(),
+        ));
         self.notes
             .push(format!("variant {variant} stopped: {error}"));
     }
 }
+
+/// The metric that names the monitor that stopped a variant (see [`CaseOutput::record_stop`]).
+pub const STOPPED_BY: &str = "stopped_by";
 
 /// What a running case can use.
 #[derive(Debug)]
@@ -350,5 +361,61 @@ impl<P: ParamSet> Case for CaseDef<P> {
             anyhow::anyhow!("resolved parameters of {} do not deserialise: {e}", self.id)
         })?;
         (self.run)(&p, ctx)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use meltsph::{SimulationError, Vec2};
+
+    #[test]
+    fn a_stop_records_the_monitor_by_code_and_name() {
+        let mut out = CaseOutput::default();
+        let error = SimulationError::WallPenetration {
+            step: 12,
+            time: 3.5e-3,
+            index: 4,
+            id: 7,
+            position: Vec2::new(0.1, 0.2),
+            wall_id: 9,
+            wall_position: Vec2::new(0.1, 0.199),
+            distance: 1e-3,
+            limit: 2.5e-3,
+        };
+        out.record_stop("geometric", &error);
+        let row = |m: &str| {
+            out.metrics
+                .iter()
+                .find(|r| r.metric == m && r.variant == "geometric")
+                .unwrap_or_else(|| panic!("no row {m}"))
+        };
+        assert_eq!(row(crate::metrics::COMPLETED).value, 0.0);
+        assert_eq!(row("stopped_at_time_s").value, 3.5e-3);
+        let by = row(STOPPED_BY);
+        assert_eq!(by.unit, "wall-penetration");
+        assert_eq!(by.value, 5.0);
+        // The code is the monitor's position in the stable list, whatever the error.
+        assert_eq!(
+            SimulationError::MONITORS[by.value as usize - 1],
+            "wall-penetration"
+        );
+        let density = SimulationError::DensityError {
+            step: 1,
+            time: 1e-4,
+            index: 0,
+            id: 0,
+            position: Vec2::zeros(),
+            value: 0.2,
+            limit: 0.1,
+        };
+        out.record_stop("other", &density);
+        let by = out
+            .metrics
+            .iter()
+            .find(|r| r.metric == STOPPED_BY && r.variant == "other")
+            .unwrap();
+        assert_eq!((by.value, by.unit.as_str()), (2.0, "density-error"));
+        assert!(out.notes.iter().any(|n| n.contains("wall penetration")));
     }
 }

@@ -27,9 +27,15 @@ pub struct WallState {
     pub rho: f64,
     /// No-slip ghost velocity for the viscous term (m/s).
     pub ghost_vel: Vec2,
+    /// The squared distance (m^2) to the nearest fluid particle within the kernel's support
+    /// (infinite when there is none), for the wall-penetration monitor.
+    pub nearest_r2: f64,
+    /// That fluid particle's index (`u32::MAX` when there is none); the lower index on ties.
+    pub nearest: u32,
 }
 
-/// Computes the state of every wall particle listed in `walls` (gather over fluid neighbours).
+/// Computes the state of every wall particle listed in `walls` (gather over fluid neighbours),
+/// and the nearest fluid particle of each (the neighbours are visited in index order).
 pub fn extrapolate<K: SphKernel>(
     kernel: &K,
     particles: &Particles,
@@ -52,6 +58,7 @@ pub fn extrapolate<K: SphKernel>(
             let mut sp = 0.0;
             let mut sr = Vec2::zeros();
             let mut su = Vec2::zeros();
+            let (mut nearest_r2, mut nearest) = (f64::INFINITY, u32::MAX);
             for &f in neighbours.of(w) {
                 let f = f as usize;
                 if particles.kind[f] != Kind::Fluid {
@@ -61,6 +68,9 @@ pub fn extrapolate<K: SphKernel>(
                 let r2 = rwf.norm_squared();
                 if r2 >= support2 {
                     continue;
+                }
+                if r2 < nearest_r2 || (r2 == nearest_r2 && (f as u32) < nearest) {
+                    (nearest_r2, nearest) = (r2, f as u32);
                 }
                 let wk = kernel.w(r2.sqrt());
                 sw += wk;
@@ -76,12 +86,16 @@ pub fn extrapolate<K: SphKernel>(
                     pressure: p,
                     rho: rho0 + p / (c0 * c0),
                     ghost_vel: 2.0 * uw - su / sw,
+                    nearest_r2,
+                    nearest,
                 }
             } else {
                 WallState {
                     pressure: 0.0,
                     rho: rho0,
                     ghost_vel: uw,
+                    nearest_r2,
+                    nearest,
                 }
             };
         });

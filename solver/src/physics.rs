@@ -66,6 +66,10 @@ pub struct Physics {
     pub neighbours: NeighbourSettings,
     /// Stop the run when the relative density error of a fluid particle exceeds this.
     pub density_error_limit: Option<f64>,
+    /// The run-time monitors of the domain, the time step and the walls ([`crate::monitor`]),
+    /// each on by default with the threshold [`Monitors::default`] documents.
+    #[serde(default)]
+    pub monitors: Monitors,
 }
 
 impl Physics {
@@ -93,6 +97,7 @@ impl Physics {
             time_step: TimeStepControl::default(),
             neighbours: NeighbourSettings::default(),
             density_error_limit: None,
+            monitors: Monitors::default(),
         }
     }
 
@@ -283,5 +288,108 @@ impl Default for NeighbourSettings {
             skin: 0.1,
             reorder_every: 10,
         }
+    }
+}
+
+/// The run-time monitors beside the non-finite check and the density-error limit
+/// ([`crate::monitor`]); `None` switches one off. Every one is on by default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Monitors {
+    /// Fluid particles leaving the domain box.
+    pub domain: Option<DomainMonitor>,
+    /// The stable time step of Eq. (48) falling below a floor.
+    pub time_step_floor: Option<TimeStepFloor>,
+    /// A fluid particle closer to a wall particle than a fraction of dx.
+    pub wall_penetration: Option<WallPenetration>,
+}
+
+impl Default for Monitors {
+    fn default() -> Self {
+        Self {
+            domain: Some(DomainMonitor::default()),
+            time_step_floor: Some(TimeStepFloor::default()),
+            wall_penetration: Some(WallPenetration::default()),
+        }
+    }
+}
+
+/// The domain box: a fluid particle outside it (at a step end) is counted
+/// ([`crate::simulation::RunCounters::outside_domain`]) and, with [`DomainAction::Stop`],
+/// stops the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DomainMonitor {
+    /// The box `[lo, hi]` (m); `None`: the bounding box of every initial particle (fluid and
+    /// walls) grown on each side by `margin` times its larger side.
+    pub bounds: Option<[Vec2; 2]>,
+    /// The growth of the initial bounding box on each side, as a fraction of its larger side
+    /// (default 0.5: the box is twice the scene's size; a drop that flies off or a jet through
+    /// a wall leaves it, a splash inside a tank does not). Unused when `bounds` is set.
+    pub margin: f64,
+    /// What a particle outside does to the run (default: stop).
+    pub action: DomainAction,
+}
+
+impl Default for DomainMonitor {
+    fn default() -> Self {
+        Self {
+            bounds: None,
+            margin: 0.5,
+            action: DomainAction::Stop,
+        }
+    }
+}
+
+/// What a particle outside the domain box does to the run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DomainAction {
+    /// Stop with [`crate::SimulationError::LeftDomain`].
+    Stop,
+    /// Count the particles outside and go on.
+    Continue,
+}
+
+/// The floor of the stable time step: the run stops when Eq. (48) allows less than
+/// `max(fraction * dt_initial, absolute)`, dt_initial being the stable step of the first step.
+/// The acoustic limit is fixed; the others fall with the lowest fluid density (capillary as
+/// its square root, viscous and thermal linearly) or rise with sigma(T): with the default
+/// fraction 0.1 the floor trips when the lowest density has fallen to 1 % of its start (a
+/// capillary limit) or 10 % (viscous, thermal), long after a density-error limit would.
+/// The steps shortened to land on an output time are not judged.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TimeStepFloor {
+    /// Fraction of the first step's stable dt (default 0.1).
+    pub fraction: f64,
+    /// Absolute floor (s) (default 0: none).
+    pub absolute: f64,
+}
+
+impl Default for TimeStepFloor {
+    fn default() -> Self {
+        Self {
+            fraction: 0.1,
+            absolute: 0.0,
+        }
+    }
+}
+
+/// Wall penetration: a fluid particle closer than `fraction * dx` to a wall particle
+/// ([`crate::particles::Kind::Wall`]; solid material is not a wall). A fluid particle next to
+/// a wall starts dx from its first layer, whose centres lie dx/2 behind the wall's surface,
+/// and the wall's pressure keeps it near there (a dam break's surge front comes to 0.49 dx);
+/// within dx/4 (the default) of a first-layer centre it is at least dx/4 inside the wall. The distance is
+/// found by the wall extrapolation ([`crate::boundary::extrapolate`]), which visits every
+/// wall-fluid pair anyway, at the first evaluation of each step (the state the previous step
+/// ended with).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WallPenetration {
+    /// The distance, as a fraction of dx, below which a fluid particle has penetrated
+    /// (default 0.25).
+    pub fraction: f64,
+}
+
+impl Default for WallPenetration {
+    fn default() -> Self {
+        Self { fraction: 0.25 }
     }
 }

@@ -22,8 +22,11 @@
 //!    the energy audit's books;
 //! 4. phase change ([`crate::phase`]): kinds from the temperature, the damping of Eq. (56),
 //!    the highest temperatures;
-//! 5. monitor: non-finite state or a density error above the scene's limit stops the run (the
-//!    step end's summary answers it without a pass of its own).
+//! 5. monitor: non-finite state, a density error above the scene's limit or a fluid particle
+//!    outside the domain box stops the run (the step end's summary answers them without a
+//!    pass of its own); the time-step floor is checked before each step, the wall
+//!    penetration after the step's first evaluation (the wall extrapolation finds each wall
+//!    particle's nearest fluid particle as it visits the pairs) ([`crate::physics::Monitors`]).
 //!
 //! Every buffer is allocated when the simulation is built; the step loop does not allocate
 //! (except when a neighbour list outgrows its capacity).
@@ -39,7 +42,7 @@ use crate::kernel::Kernel;
 use crate::monitor::{self, SimulationError};
 use crate::neighbours::{CellList, NeighbourList};
 use crate::particles::{Kind, Particles, PermuteBuffers};
-use crate::physics::Physics;
+use crate::physics::{DomainAction, Physics};
 use crate::shifting::{self, Shift};
 use crate::surface::{DetectionSettings, SurfaceState};
 use crate::thermal::{self, EnergyBalance, EnthalpyStep, HeatState};
@@ -74,6 +77,15 @@ pub struct RunCounters {
     pub barrier_evaluations: u64,
     /// The largest shift of any particle in any step (m), Eqs. (49)-(53).
     pub largest_shift: f64,
+    /// Fluid particles outside the domain box at the last step end (the domain monitor,
+    /// [`crate::physics::DomainMonitor`]; 0 when it is off).
+    pub outside_domain: u64,
+    /// The most fluid particles outside the domain box at any step end.
+    pub max_outside_domain: u64,
+    /// The smallest distance (m) between a fluid and a wall particle seen by the
+    /// wall-penetration monitor at the start of any step; `None` before any fluid particle
+    /// came within a wall particle's support, or with the monitor off.
+    pub closest_wall_approach: Option<f64>,
 }
 
 /// Wall-clock time spent in each phase of the step, accumulated over the run (a profile a
@@ -159,6 +171,10 @@ pub struct Simulation {
     /// The shifts of the step (Eqs. 49-53), when shifting is on.
     shifts: Vec<Shift>,
     last: Option<StepInfo>,
+    /// The domain box `[lo, hi]` (m) of the domain monitor, fixed when the simulation is built.
+    domain: Option<[Vec2; 2]>,
+    /// The stable time step of the first step (s), for the time-step floor.
+    initial_dt: Option<f64>,
 }
 
 impl Simulation {
@@ -186,6 +202,11 @@ impl Simulation {
             h
         });
         let n = particles.len();
+        let domain = physics.monitors.domain.as_ref().map(|d| {
+            d.bounds.unwrap_or_else(|| {
+                monitor::grown_bounding_box(&particles, d.margin, DOMAIN_MIN_MARGIN * physics.dx)
+            })
+        });
         let mut sim = Self {
             particles,
             kernel,
@@ -224,6 +245,8 @@ impl Simulation {
             index_of_id: Vec::with_capacity(n),
             shifts: Vec::new(),
             last: None,
+            domain,
+            initial_dt: None,
             physics,
         };
         sim.rebuild_neighbours(true);
@@ -390,6 +413,7 @@ impl Simulation {
     /// Advances by one step of the stable time step, shortened so as not to pass `t_stop`.
     pub fn step_until(&mut self, t_stop: f64) -> Result<StepInfo, SimulationError> {
         let (mut dt, mut limit) = self.stable_dt();
+        self.check_time_step(dt, limit)?;
         let remaining = t_stop - self.time;
         if remaining <= dt {
             dt = remaining;
@@ -401,7 +425,97 @@ impl Simulation {
     /// Advances by one stable time step.
     pub fn step(&mut self) -> Result<StepInfo, SimulationError> {
         let (dt, limit) = self.stable_dt();
+        self.check_time_step(dt, limit)?;
         self.step_with(dt, limit)
+    }
+
+    /// The domain box of the domain monitor `[lo, hi]` (m), when it is on.
+    pub fn domain(&self) -> Option<[Vec2; 2]> {
+        self.domain
+    }
+
+    /// The time-step floor (s) of [`crate::physics::TimeStepFloor`], once the first step has
+    /// fixed the initial stable step.
+    pub fn time_step_floor(&self) -> Option<f64> {
+        let f = self.physics.monitors.time_step_floor.as_ref()?;
+        Some((f.fraction * self.initial_dt?).max(f.absolute))
+    }
+
+    /// The time-step floor: the stable step `dt` (of limit `limit`) must not fall below
+    /// `max(fraction * dt_initial, absolute)`; the first call records dt_initial.
+    fn check_time_step(&mut self, dt: f64, limit: DtLimit) -> Result<(), SimulationError> {
+        if self.physics.monitors.time_step_floor.is_none() {
+            return Ok(());
+        }
+        if self.initial_dt.is_none() {
+            self.initial_dt = Some(dt);
+        }
+        let floor = self.time_step_floor().unwrap_or(0.0);
+        if dt >= floor {
+            return Ok(());
+        }
+        let p = &self.particles;
+        let index = monitor::lowest_density(p).unwrap_or(0);
+        Err(SimulationError::TimeStepFloor {
+            step: self.counters.steps,
+            time: self.time,
+            index,
+            id: p.id[index],
+            position: p.pos[index],
+            rho: p.rho[index],
+            dt,
+            limit: limit.name(),
+            floor,
+        })
+    }
+
+    /// The wall-penetration monitor, from the nearest fluid particle of each wall particle
+    /// that the wall extrapolation of the step's first evaluation found (the state the
+    /// previous step ended with): records the closest approach, and stops the run when it is
+    /// below the scene's fraction of dx.
+    fn check_walls(&mut self) -> Result<(), SimulationError> {
+        let Some(wp) = &self.physics.monitors.wall_penetration else {
+            return Ok(());
+        };
+        let p = &self.particles;
+        // (r2, fluid, wall): the smallest r2, then the lowest fluid index, then wall index.
+        let better = |a: (f64, u32, u32), b: (f64, u32, u32)| {
+            if b.0 < a.0 || (b.0 == a.0 && (b.1, b.2) < (a.1, a.2)) {
+                b
+            } else {
+                a
+            }
+        };
+        let Some((r2, fluid, wall)) = self
+            .wall_state
+            .par_iter()
+            .zip(self.fixed.par_iter())
+            .with_min_len(crate::ELEMENT_LOOP_MIN_LEN)
+            .filter(|(s, w)| p.kind[**w as usize] == Kind::Wall && s.nearest != u32::MAX)
+            .map(|(s, w)| (s.nearest_r2, s.nearest, *w))
+            .reduce_with(better)
+        else {
+            return Ok(());
+        };
+        let distance = r2.sqrt();
+        let closest = &mut self.counters.closest_wall_approach;
+        *closest = Some(closest.map_or(distance, |c| c.min(distance)));
+        let limit = wp.fraction * self.physics.dx;
+        if distance >= limit {
+            return Ok(());
+        }
+        let (f, w) = (fluid as usize, wall as usize);
+        Err(SimulationError::WallPenetration {
+            step: self.counters.steps,
+            time: self.time,
+            index: f,
+            id: p.id[f],
+            position: p.pos[f],
+            wall_id: p.id[w],
+            wall_position: p.pos[w],
+            distance,
+            limit,
+        })
     }
 
     /// Runs the step on a worker of the current rayon pool (the global pool when called from
@@ -426,6 +540,10 @@ impl Simulation {
         // applies them for); it saves q^n as it goes.
         self.evaluate_rates(t0, t0 + 0.5 * dt, false);
         let t = Instant::now();
+        let walls = self.check_walls();
+        self.phases.monitor += t.elapsed();
+        walls?;
+        let t = Instant::now();
         self.predict(dt);
         self.phases.integrate += t.elapsed();
         // Corrector (Eq. 45), with the rates at t^{n+1/2} (the heat sources' over the whole
@@ -437,6 +555,10 @@ impl Simulation {
         self.correct_and_finish(dt);
         self.phases.integrate += t.elapsed();
         self.change_phase();
+        if let Some(s) = self.summary {
+            self.counters.outside_domain = s.outside;
+            self.counters.max_outside_domain = self.counters.max_outside_domain.max(s.outside);
+        }
 
         self.time += dt;
         self.counters.steps += 1;
@@ -454,9 +576,12 @@ impl Simulation {
         Ok(info)
     }
 
-    /// Checks the state: non-finite values, then the density error limit.
-    /// After a step the step end's summary answers both in the common case (all finite, the
-    /// error under the limit); only a failure, or a state changed since, searches the particles.
+    /// Checks the state: non-finite values, then the density error limit, then (with
+    /// [`crate::physics::DomainAction::Stop`]) the domain box.
+    /// After a step the step end's summary answers each in the common case (all finite, the
+    /// error under the limit, nobody outside); only a failure, or a state changed since,
+    /// searches the particles. (The time-step floor is checked before a step, the wall
+    /// penetration at its first evaluation.)
     pub fn check(&self) -> Result<(), SimulationError> {
         let p = &self.particles;
         let summary = self.summary;
@@ -485,6 +610,21 @@ impl Simulation {
                 position: p.pos[index],
                 value,
                 limit,
+            });
+        }
+        if let (Some(d), Some(bounds)) = (&self.physics.monitors.domain, &self.domain)
+            && d.action == DomainAction::Stop
+            && summary.is_none_or(|s| s.outside != 0)
+            && let (outside, Some(index)) = monitor::outside_domain(p, bounds)
+        {
+            return Err(SimulationError::LeftDomain {
+                step: self.counters.steps,
+                time: self.time,
+                index,
+                id: p.id[index],
+                position: p.pos[index],
+                bounds: *bounds,
+                outside,
             });
         }
         Ok(())
@@ -923,6 +1063,7 @@ impl Simulation {
         let shifting = self.physics.shifting.as_ref();
         let taylor = shifting.is_some_and(|s| s.taylor_correction);
         let shifts = shifting.map(|_| self.shifts.as_slice());
+        let domain = self.domain.as_ref();
         let p = &mut self.particles;
         let (moved, summary, largest) = p
             .pos
@@ -957,7 +1098,7 @@ impl Simulation {
                         shift = sh.dr.norm();
                     }
                     *pr = fluid::pressure(*r, rho0, c0);
-                    s = StateSummary::of_fluid(*x, *u, *r, rho0);
+                    s = StateSummary::of_fluid(*x, *u, *r, rho0, domain);
                 }
                 (moved_too_far(*x, *b, half_skin2), s, shift)
             })
@@ -1007,6 +1148,8 @@ struct StateSummary {
     rho_min: f64,
     /// The largest |rho - rho0| / rho0 over fluid particles (NaN-free when `finite`).
     max_density_error: f64,
+    /// Fluid particles outside the domain box (a sum of integers: exact in any order).
+    outside: u64,
 }
 
 impl StateSummary {
@@ -1014,10 +1157,11 @@ impl StateSummary {
         finite: true,
         rho_min: f64::INFINITY,
         max_density_error: 0.0,
+        outside: 0,
     };
 
     #[inline]
-    fn of_fluid(x: Vec2, u: Vec2, rho: f64, rho0: f64) -> Self {
+    fn of_fluid(x: Vec2, u: Vec2, rho: f64, rho0: f64, domain: Option<&[Vec2; 2]>) -> Self {
         Self {
             finite: x.x.is_finite()
                 && x.y.is_finite()
@@ -1026,6 +1170,7 @@ impl StateSummary {
                 && rho.is_finite(),
             rho_min: rho,
             max_density_error: ((rho - rho0) / rho0).abs(),
+            outside: domain.is_some_and(|b| !monitor::inside(x, b)) as u64,
         }
     }
 
@@ -1035,9 +1180,14 @@ impl StateSummary {
             finite: self.finite & o.finite,
             rho_min: self.rho_min.min(o.rho_min),
             max_density_error: self.max_density_error.max(o.max_density_error),
+            outside: self.outside + o.outside,
         }
     }
 }
+
+/// The least growth of the default domain box on each side, in dx (a scene of a few
+/// particles, or of one point, still gets a box).
+const DOMAIN_MIN_MARGIN: f64 = 10.0;
 
 /// True when `x` is more than half the skin (`half_skin2` its square) from `built_at`, or not
 /// finite: the neighbour list must be rebuilt.
@@ -1108,6 +1258,38 @@ fn validate(particles: &Particles, physics: &Physics) -> Result<(), SimulationEr
         return bad(format!(
             "rho0 = {} kg/m^3 and c0 = {} m/s must be positive",
             physics.rho0, physics.c0
+        ));
+    }
+    let m = &physics.monitors;
+    if let Some(d) = &m.domain {
+        if !(d.margin >= 0.0 && d.margin.is_finite()) {
+            return bad(format!(
+                "domain monitor: margin {} must be >= 0 and finite",
+                d.margin
+            ));
+        }
+        if let Some([lo, hi]) = d.bounds
+            && !(lo.x < hi.x && lo.y < hi.y && lo.iter().chain(hi.iter()).all(|v| v.is_finite()))
+        {
+            return bad(format!(
+                "domain monitor: the box [{lo:?}, {hi:?}] must have lo < hi, finite"
+            ));
+        }
+    }
+    if let Some(f) = &m.time_step_floor
+        && !(f.fraction >= 0.0 && f.fraction < 1.0 && f.absolute >= 0.0 && f.absolute.is_finite())
+    {
+        return bad(format!(
+            "time-step floor: fraction {} must be in [0, 1) and absolute {} s >= 0",
+            f.fraction, f.absolute
+        ));
+    }
+    if let Some(w) = &m.wall_penetration
+        && !(w.fraction >= 0.0 && w.fraction < 1.0)
+    {
+        return bad(format!(
+            "wall-penetration monitor: fraction {} of dx must be in [0, 1)",
+            w.fraction
         ));
     }
     if !(physics.neighbours.skin >= 0.0) {

@@ -179,6 +179,42 @@ fn momentum_is_conserved_without_walls() {
     assert_eq!(observe::fluid_mass(sim.particles()), mass0);
 }
 
+/// A rotating disc without walls, gravity or viscosity: the pressure force of Eq. (4),
+/// -(p_i + p_j) V_i V_j gradW_ij, lies along r_ij (central) and is antisymmetric, so the
+/// angular momentum sum m (x - c) x u stays at round-off. (The viscous term lies along u_ij:
+/// antisymmetric, not central; the surface tension and shifting's Taylor correction are not
+/// pairwise: the droplet cases report their drift, harness::conservation.)
+#[test]
+fn angular_momentum_is_conserved_by_the_pressure_force() {
+    let dx = 0.01;
+    let (omega, radius) = (2.0, 0.1);
+    let mut p = Particles::new();
+    for x in meltsph::geometry::lattice_disc(Vec2::zeros(), radius, dx) {
+        let v = Vec2::new(-x.y, x.x) * omega;
+        p.push(Kind::Fluid, x, v, 1000.0, 1000.0 * dx * dx);
+    }
+    let ph = Physics::new(dx, 1000.0, 10.0);
+    let angular = |p: &Particles| {
+        (0..p.len())
+            .map(|i| p.mass[i] * (p.pos[i].x * p.vel[i].y - p.pos[i].y * p.vel[i].x))
+            .sum::<f64>()
+    };
+    let mut sim = Simulation::new(p, ph).unwrap();
+    let l0 = angular(sim.particles());
+    let mass = observe::fluid_mass(sim.particles());
+    for _ in 0..200 {
+        sim.step().unwrap();
+    }
+    let l1 = angular(sim.particles());
+    let scale = mass * omega * radius * radius;
+    assert!(l0 > 0.1 * scale, "the disc spins: {l0}");
+    assert!(
+        (l1 - l0).abs() < 1e-12 * scale,
+        "angular momentum drift {:e} of {l0:e}",
+        l1 - l0
+    );
+}
+
 /// Eq. (6): the delta-SPH term must diffuse a density bump, not sharpen it.
 #[test]
 fn delta_sph_diffuses_density() {
