@@ -10,6 +10,7 @@ pub mod bench;
 pub mod case;
 pub mod cases;
 pub mod cli;
+pub mod conservation;
 pub mod convergence;
 pub mod material;
 pub mod metrics;

@@ -4,7 +4,11 @@
 //! ```sh
 //! cargo run --release -p meltsph --example steps -- dam-break 20000 50
 //! cargo run --release -p meltsph --example steps -- droplet 20000 50
+//! cargo run --release -p meltsph --example steps -- dam-break 20000 50 0.1 monitors-off
 //! ```
+//!
+//! The optional fourth argument is the neighbour skin; a fifth, `monitors-off`, switches the
+//! domain, time-step and wall-penetration monitors off (to price them).
 
 use meltsph::geometry::{lattice_block, lattice_disc, tank_walls};
 use meltsph::physics::{DensityDiffusion, Viscosity};
@@ -52,6 +56,13 @@ fn main() {
     let mut ph = ph;
     if let Some(s) = args.get(4).and_then(|s| s.parse().ok()) {
         ph.neighbours.skin = s;
+    }
+    if args.get(5).is_some_and(|s| s == "monitors-off") {
+        ph.monitors = meltsph::physics::Monitors {
+            domain: None,
+            time_step_floor: None,
+            wall_penetration: None,
+        };
     }
     let mut sim = Simulation::new(p, ph).expect("valid scene");
     let t0 = std::time::Instant::now();

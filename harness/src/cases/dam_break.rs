@@ -11,6 +11,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::conservation::Books;
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -361,6 +362,7 @@ fn run_variant(
         run.switch_on(&mut physics, p.shifting_mach, p.shifting_barrier);
     }
     let v0 = observe::fluid_volume(&particles);
+    let books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
 
     let t_scale = t_scale(p);
@@ -466,6 +468,7 @@ fn run_variant(
     ];
     let mut metrics = metrics;
     metrics.extend(shifted::run_rows(variant, &sim, v0, p.dx));
+    metrics.extend(books.mass_rows(variant, &sim));
     Ok(Outcome {
         metrics,
         stats: RunStats {

@@ -25,6 +25,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::conservation::{Books, Scales};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -421,6 +422,7 @@ fn run_scheme(
         run.switch_on(&mut physics, p.shifting_mach, p.shifting_barrier);
     }
     let v0 = observe::fluid_volume(&particles);
+    let mut books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let mass = observe::fluid_mass(sim.particles());
     // The largest density error of the run and when it occurs, read before every step and at
@@ -436,6 +438,7 @@ fn run_scheme(
         surface_fields,
         |s| {
             let sp = s.particles();
+            books.sample(sp);
             let (ixx, iyy, ixy) = observe::second_moments(sp);
             let (signed, anisotropy) = deformation(sp);
             let m = observe::momentum(sp);
@@ -521,6 +524,13 @@ fn run_scheme(
     ];
     let mut metrics = metrics;
     metrics.extend(shifted::run_rows(variant, &sim, v0, p.dx));
+    // Momentum against M U0 (as `momentum_drift`), angular momentum against M U0 r0 (README).
+    let scales = Scales {
+        mass,
+        speed: p.u0.max(1e-30),
+        length: p.r0,
+    };
+    metrics.extend(books.rows(variant, &sim, scales));
     Ok(Outcome {
         metrics,
         stats: RunStats {

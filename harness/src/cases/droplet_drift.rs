@@ -16,6 +16,7 @@ use serde_json::{Value, json};
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
 use crate::cases::droplet_collision::{DensityPeak, droplet_fluid_of};
+use crate::conservation::{Books, Scales};
 use crate::metrics::MetricRow;
 use crate::params::{Allowed, Bound};
 use crate::plot::{Legend, LineChart, Mark, Series};
@@ -185,6 +186,7 @@ fn run_scheme(
     }
     let mut physics = droplet_fluid_of!(p).physics(p.dx, scheme);
     physics.gravity = Vec2::new(p.planted_acceleration, 0.0);
+    let mut books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let mass = observe::fluid_mass(sim.particles());
     let centroid0 = observe::centroid(sim.particles());
@@ -217,6 +219,7 @@ fn run_scheme(
         surface_fields,
         |s| {
             let sp = s.particles();
+            books.sample(sp);
             let m = observe::momentum(sp);
             let drift = (observe::centroid(sp) - centroid0).norm() / p.dx;
             momentum_max = momentum_max.max(m.norm());
@@ -238,7 +241,7 @@ fn run_scheme(
     )?;
     density_peak.observe(&sim, p.rho0);
     let sp = sim.particles();
-    let metrics = vec![
+    let mut metrics = vec![
         MetricRow::info(variant, "completed", 1.0, "1").with_reference(1.0),
         MetricRow::info(
             variant,
@@ -270,6 +273,14 @@ fn run_scheme(
         MetricRow::info(variant, "disorder", observe::disorder(sp, p.dx), "1"),
         MetricRow::info(variant, "max_density_error_time", density_peak.time, "s"),
     ];
+    // Momentum against M u_cap (as `net_momentum_over_m_ucap`), angular momentum against
+    // M u_cap R (README).
+    let scales = Scales {
+        mass,
+        speed: u_cap,
+        length: p.radius,
+    };
+    metrics.extend(books.rows(variant, &sim, scales));
     Ok((
         metrics,
         RunStats {

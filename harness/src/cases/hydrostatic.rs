@@ -10,6 +10,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::conservation::Books;
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -233,6 +234,8 @@ fn run_variant(
         });
         physics.barrier = Some(meltsph::shifting::Barrier::for_scene(physics.h(), p.c0));
     }
+    let books = Books::open(&particles);
+    let v0 = observe::fluid_volume(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let n = sim.particles().len();
     let mut initial = vec![Vec2::zeros(); n];
@@ -328,7 +331,7 @@ fn run_variant(
         .map(|id| mean_p[id] * inv / exact(mean_y[id] * inv))
         .collect();
     let bottom_ratio = bottom.iter().sum::<f64>() / bottom.len().max(1) as f64;
-    let metrics = vec![
+    let mut metrics = vec![
         MetricRow::info(variant, "interior_pressure_error", mean_error, "1"),
         MetricRow::info(
             variant,
@@ -369,6 +372,8 @@ fn run_variant(
         ),
         MetricRow::info(variant, "disorder", observe::disorder(&sp, p.dx), "1"),
     ];
+    metrics.extend(crate::shifted::volume_rows(variant, &sp, v0));
+    metrics.extend(books.mass_rows(variant, &sim));
     let mean_profile = (0..n)
         .filter(|&id| kinds_by_id[id] == Kind::Fluid)
         .map(|id| (h_depth - mean_y[id] * inv, mean_p[id] * inv))

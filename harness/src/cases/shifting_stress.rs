@@ -13,6 +13,7 @@ use serde_json::{Value, json};
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
 use crate::cases::square_droplet::{self, SquareDropletParams};
+use crate::conservation::{Books, Scales};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -187,10 +188,12 @@ fn run_variant(
         run.switch_on(&mut physics, p.shifting_mach, false);
     }
     let v0 = observe::fluid_volume(&particles);
+    let mut books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let mut peak = 0.0f64;
     let (steps, wall) = drive(&mut sim, variant, p.end_time, p.output_dt, ctx, |s| {
         let sp = s.particles();
+        books.sample(sp);
         let e = observe::max_density_error(sp, d.rho0);
         peak = peak.max(e);
         ts.push(
@@ -232,6 +235,14 @@ fn run_variant(
         ),
     ];
     metrics.extend(shifted::run_rows(variant, &sim, v0, p.dx));
+    // As square-droplet: M u_cap and M u_cap R_eq, u_cap = sqrt(sigma / (rho0 R_eq)).
+    let r_eq = square_droplet::equivalent_radius(&d);
+    let scales = Scales {
+        mass: observe::fluid_mass(&sp),
+        speed: (d.sigma / (d.rho0 * r_eq)).sqrt(),
+        length: r_eq,
+    };
+    metrics.extend(books.rows(variant, &sim, scales));
     Ok(Outcome {
         metrics,
         stats: RunStats {

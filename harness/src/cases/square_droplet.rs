@@ -17,6 +17,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
+use crate::conservation::{Books, Scales};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -327,6 +328,7 @@ fn run_scheme(
         run.switch_on(&mut physics, p.shifting_mach, p.shifting_barrier);
     }
     let v0 = observe::fluid_volume(&particles);
+    let mut books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let (steps, wall) = drive_with_fields(
         &mut sim,
@@ -337,6 +339,7 @@ fn run_scheme(
         surface_fields,
         |s| {
             let sp = s.particles();
+            books.sample(sp);
             let (ixx, iyy, _) = observe::second_moments(sp);
             let n = sp.count(Kind::Fluid) as f64;
             let mean_p = (0..sp.len())
@@ -407,6 +410,14 @@ fn run_scheme(
     ];
     let mut metrics = metrics;
     metrics.extend(shifted::run_rows(variant, &sim, v0, p.dx));
+    // Momentum against M u_cap, u_cap = sqrt(sigma / (rho0 R_eq)) the capillary speed, and
+    // the angular momentum against M u_cap R_eq (README).
+    let scales = Scales {
+        mass: observe::fluid_mass(&sp),
+        speed: (p.sigma / (p.rho0 * r_eq)).sqrt(),
+        length: r_eq,
+    };
+    metrics.extend(books.rows(variant, &sim, scales));
     Ok(Outcome {
         metrics,
         stats: RunStats {
