@@ -1,9 +1,26 @@
-//! The conservation books of a run (mass, volume, linear and angular momentum) and the
-//! readings of the run-time monitors ([`meltsph::physics::Monitors`]), as metric rows.
+//! Conservation rows (issue 16): the mass, linear momentum and angular momentum a scene
+//! conserves, read from a case's time series, and the observables that fill its columns.
 //!
-//! - `mass_change` (1): |M - M0| / M0 of the material (fluid and solid) particles, summed
-//!   in id order so that a re-ordering of the arrays does not change the sum's round-off:
-//!   the particles carry fixed masses, so it is exactly 0 (gate 0);
+//! - Mass: every particle keeps its mass (no term changes it), so the sum over the particles
+//!   of material, taken in the order of their ids (unchanged by the solver's re-ordering),
+//!   is bitwise the initial one: `mass_change` = 0 exactly.
+//! - Linear momentum of a free droplet (no wall, no gravity): the pressure, viscous, XSPH and
+//!   delta-SPH terms are pairwise antisymmetric; the tension force of Eqs. (25)-(26) is per
+//!   particle and conserves momentum only on a mirror-symmetric sampling (droplet-drift).
+//!   `momentum_travel_over_dx` is the largest |P| over the samples as the distance |P| T / M it
+//!   would carry the droplet over the run of length T, in spacings (droplet-drift's measure).
+//! - Angular momentum about the centroid: besides the tension force, the viscous term of
+//!   Morris et al. (1997) acts along the velocity difference, not along the line joining the
+//!   pair, and so is not symmetric for the angular momentum either; a mirror-symmetric state
+//!   has none. `rotation_travel_over_dx` is the largest |L| over the samples as the arc
+//!   |L| T / (M r_g) that a point at the radius of gyration r_g = sqrt(Ixx + Iyy) would travel
+//!   over the run, in spacings.
+//!
+//! The rows a case computes from its own run ([`Books`], sampled at its output times; every
+//! case of the paper's droplets, the hydrostatic tank, the dam break, shifting-stress):
+//!
+//! - `mass_change` (1): |M - M0| / M0 of the material (fluid and solid) particles
+//!   ([`material_mass`]): exactly 0 (gate 0);
 //! - the volume sum m / rho is [`crate::shifted::volume_rows`]' `volume_change_from_start`
 //!   (informative: the weakly-compressible density changes, a Laplace pressure p compresses
 //!   a droplet by p / (rho0 c0^2), delta-SPH diffuses density);
@@ -16,10 +33,126 @@
 //! - `closest_wall_approach_over_dx` (1): the smallest fluid-wall distance the
 //!   wall-penetration monitor saw over dx, when a fluid particle came within a wall
 //!   particle's support.
+//!
+//! The stress cases (`crate::cases::stress`) add the travel rows of the time-series columns
+//! ([`travel_rows`]) to the rows of the case they wrap.
 
-use meltsph::{Particles, Simulation, Vec2, observe};
+use meltsph::{Kind, Particles, Simulation, Vec2, observe};
 
+use crate::case::TimeSeries;
 use crate::metrics::MetricRow;
+
+/// Time-series column of [`material_mass`].
+pub const MASS: &str = "mass_kg_per_m";
+/// Time-series columns of the fluid's momentum ([`observe::momentum`]).
+pub const MOMENTUM: [&str; 2] = ["momentum_x_kg_per_s", "momentum_y_kg_per_s"];
+/// Time-series column of [`angular_momentum`] about the current centroid.
+pub const ANGULAR_MOMENTUM: &str = "angular_momentum_kg_m_per_s";
+/// Time-series columns of the second moments about the centroid ([`observe::second_moments`]).
+pub const MOMENTS: [&str; 2] = ["ixx_m2", "iyy_m2"];
+
+/// The mass per unit depth of every particle that is not a wall (kg/m), summed in the order
+/// of the particle ids, so that the same masses give bitwise the same sum whatever the order
+/// the solver keeps them in.
+pub fn material_mass(p: &Particles) -> f64 {
+    let mut by_id = vec![0.0; p.len()];
+    for i in 0..p.len() {
+        if p.kind[i].is_material() {
+            by_id[p.id[i] as usize] = p.mass[i];
+        }
+    }
+    by_id.iter().sum()
+}
+
+/// The angular momentum per unit depth of the fluid about `origin`,
+/// sum m (x - origin) x u (kg m/s per m of depth).
+pub fn angular_momentum(p: &Particles, origin: Vec2) -> f64 {
+    (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .map(|i| {
+            let d = p.pos[i] - origin;
+            p.mass[i] * (d.x * p.vel[i].y - d.y * p.vel[i].x)
+        })
+        .sum()
+}
+
+/// The values of the conservation columns of a free droplet for its time series: the
+/// momentum (x, y), the angular momentum about the fluid's current centroid and the mass.
+pub fn droplet_columns(p: &Particles) -> [f64; 4] {
+    let m = observe::momentum(p);
+    [
+        m.x,
+        m.y,
+        angular_momentum(p, observe::centroid(p)),
+        material_mass(p),
+    ]
+}
+
+/// The row `mass_change` of `variant`: |M(end) - M(0)| / M(0) (exact: 0).
+fn mass_change(variant: &str, initial: f64, end: f64) -> MetricRow {
+    MetricRow::info(variant, "mass_change", (end - initial).abs() / initial, "1")
+}
+
+/// `mass_change` of `variant` from the [`MASS`] column, for a case whose run keeps no
+/// [`Books`] (stress-texturing-2x).
+pub fn mass_rows(variant: &str, ts: &TimeSeries) -> Vec<MetricRow> {
+    let mass = ts.series(variant, MASS);
+    let (Some(first), Some(last)) = (mass.first(), mass.last()) else {
+        return Vec::new();
+    };
+    vec![mass_change(variant, first.1, last.1)]
+}
+
+/// The travel rows of a free droplet that ran for `duration` (s) at spacing `dx` (m):
+/// `momentum_travel_over_dx` and `rotation_travel_over_dx` (module doc), from the columns
+/// [`MASS`], [`MOMENTUM`], [`ANGULAR_MOMENTUM`] and [`MOMENTS`] of `ts`. The wrapped case
+/// gives the `mass_change` row ([`Books`]).
+pub fn travel_rows(variant: &str, ts: &TimeSeries, duration: f64, dx: f64) -> Vec<MetricRow> {
+    let Some(&(_, mass)) = ts.series(variant, MASS).first() else {
+        return Vec::new();
+    };
+    let column = |c: &str| ts.series(variant, c);
+    let (px, py) = (column(MOMENTUM[0]), column(MOMENTUM[1]));
+    let (l, ixx, iyy) = (
+        column(ANGULAR_MOMENTUM),
+        column(MOMENTS[0]),
+        column(MOMENTS[1]),
+    );
+    let momentum = px
+        .iter()
+        .zip(&py)
+        .map(|(x, y)| x.1.hypot(y.1))
+        .fold(0.0, f64::max);
+    let angular = l
+        .iter()
+        .zip(ixx.iter().zip(&iyy))
+        .map(|(l, (xx, yy))| l.1.abs() / (xx.1 + yy.1).sqrt())
+        .fold(0.0, f64::max);
+    vec![
+        MetricRow::info(
+            variant,
+            "momentum_travel_over_dx",
+            momentum * duration / (mass * dx),
+            "1",
+        ),
+        MetricRow::info(
+            variant,
+            "rotation_travel_over_dx",
+            angular * duration / (mass * dx),
+            "1",
+        ),
+    ]
+}
+
+/// The largest value of column `column` of `variant` over its samples, as row `metric`.
+pub fn peak_row(variant: &str, ts: &TimeSeries, column: &str, metric: &str) -> MetricRow {
+    let peak = ts
+        .series(variant, column)
+        .iter()
+        .map(|s| s.1)
+        .fold(f64::NAN, f64::max);
+    MetricRow::info(variant, metric, peak, "1")
+}
 
 /// The momentum and angular momentum scales of a case: M U (kg/s per m of depth) and M U R
 /// (kg m/s per m), the case's README saying what U and R are.
@@ -42,24 +175,6 @@ pub struct Books {
     angular0: f64,
     momentum_drift: f64,
     angular_drift: f64,
-}
-
-/// The total mass of the material (fluid and solid) particles (kg/m), summed in id order.
-pub fn material_mass(p: &Particles) -> f64 {
-    let mut order: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i].is_material()).collect();
-    order.sort_unstable_by_key(|&i| p.id[i]);
-    order.iter().map(|&i| p.mass[i]).sum()
-}
-
-/// The fluid's angular momentum about `origin`, sum m (x - origin) x u (kg m/s per m).
-pub fn angular_momentum(p: &Particles, origin: Vec2) -> f64 {
-    (0..p.len())
-        .filter(|&i| p.kind[i] == meltsph::Kind::Fluid)
-        .map(|i| {
-            let r = p.pos[i] - origin;
-            p.mass[i] * (r.x * p.vel[i].y - r.y * p.vel[i].x)
-        })
-        .sum()
 }
 
 impl Books {
@@ -86,14 +201,8 @@ impl Books {
 
     /// The mass row at the end state of `sim`, and the monitors' readings.
     pub fn mass_rows(&self, variant: &str, sim: &Simulation) -> Vec<MetricRow> {
-        let p = sim.particles();
-        let mass = material_mass(p);
-        let mut rows = vec![MetricRow::info(
-            variant,
-            "mass_change",
-            (mass - self.mass0).abs() / self.mass0,
-            "1",
-        )];
+        let mass = material_mass(sim.particles());
+        let mut rows = vec![mass_change(variant, self.mass0, mass)];
         rows.extend(monitor_rows(variant, sim));
         rows
     }
@@ -144,7 +253,34 @@ pub fn monitor_rows(variant: &str, sim: &Simulation) -> Vec<MetricRow> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use meltsph::Kind;
+
+    #[test]
+    fn the_mass_is_summed_in_id_order_and_a_rotation_has_its_angular_momentum() {
+        let mut p = Particles::new();
+        for (k, m) in [0.1, 1e-17, 3.0, 0.7].into_iter().enumerate() {
+            let x = Vec2::new(k as f64, 0.0);
+            p.push(Kind::Fluid, x, Vec2::new(0.0, x.x - 1.5), 1.0, m);
+        }
+        p.push(Kind::Wall, Vec2::new(9.0, 9.0), Vec2::zeros(), 1.0, 5.0);
+        let before = material_mass(&p);
+        assert_eq!(before, ((0.1 + 1e-17) + 3.0) + 0.7);
+        p.permute(&[4, 3, 1, 0, 2]);
+        assert_eq!(material_mass(&p), before);
+        // Rigid rotation u = omega e_z x (x - x_c) about the centroid: L = omega sum m |x - x_c|^2.
+        let mut q = Particles::new();
+        let c = Vec2::new(0.0, 2.0 / 3.0);
+        for x in [
+            Vec2::new(-1.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.0, 2.0),
+        ] {
+            let d = x - c;
+            q.push(Kind::Fluid, x, Vec2::new(-d.y, d.x) * 0.5, 1.0, 2.0);
+        }
+        let i = 2.0 * (1.0 + 4.0 / 9.0) * 2.0 + 2.0 * (16.0 / 9.0);
+        assert!((angular_momentum(&q, observe::centroid(&q)) - 0.5 * i).abs() < 1e-14);
+        assert!((droplet_columns(&q)[2] - 0.5 * i).abs() < 1e-14);
+    }
 
     #[test]
     fn the_books_see_a_change_of_mass_and_of_momentum() {

@@ -65,6 +65,7 @@ fn check_case(id: &str) {
         reference_root: harness::reference::default_root(),
         quiet: true,
         vtk: None,
+        checkpoint_every: None,
     };
     let results = run_cases(&[case], &reg, &opts).expect("the harness runs");
     let r = &results[0];
@@ -148,6 +149,13 @@ case_tests! {
     stefan_melting => "stefan-melting",
     moving_source => "moving-source",
     texturing_ti6al4v => "texturing-ti6al4v",
+    stress_collision_fast => "stress-collision-fast",
+    stress_sigma => "stress-sigma",
+    stress_low_viscosity => "stress-low-viscosity",
+    stress_droplet_fine => "stress-droplet-fine",
+    stress_ellipse => "stress-ellipse",
+    stress_ellipse_bounded => "stress-ellipse-bounded",
+    stress_texturing_2x => "stress-texturing-2x",
 }
 
 #[test]

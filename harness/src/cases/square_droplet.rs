@@ -17,7 +17,8 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
-use crate::conservation::{Books, Scales};
+use crate::conservation::{self, Books, Scales};
+use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -81,9 +82,42 @@ case_params! {
         shifting_schemes: Vec<CurvatureScheme> = vec![CurvatureScheme::Geometric, CurvatureScheme::GeometricFit], "-", Allowed::OneOf(CurvatureScheme::NAMES);
         /// Mach number of the flow that sets alpha_s = Ma (Sun et al. 2017): the capillary speed sqrt(sigma / (rho0 R_eq)) = 0.094 m/s over c0 = 2 m/s at the defaults.
         shifting_mach: f64 = 0.047, "1", Allowed::open_closed(0.0, 1.0);
+        /// Run the shifting variants (`shifting` of each of `shifting_schemes`); false runs `schemes` only.
+        shifting_variants: bool = true, "-", Allowed::Any;
+        /// A bound on the geometric scheme's |kappa| in units of 1/h (0: none, Eq. 24 as printed): variant `geometric-bounded` instead of `geometric` (curvature.rs, `geometric_max_curvature_h`; stress-ellipse README).
+        geometric_curvature_bound_h: f64 = 0.0, "1", Allowed::non_negative();
         /// Barrier forces (Eqs. 54-55) with the shifting variants: off, as measured in the README (the droplet's particles settle with nearest neighbours at 0.83-0.9 dx, so the barrier of r_b* = 0.9 dx acts on half of them and carries part of the Laplace pressure).
         shifting_barrier: bool = false, "-", Allowed::Any;
     }
+    check = consistency;
+}
+
+/// The consistency check: the spacing against the droplet's smallest half-extent, and the sound
+/// speed against the capillary speed sqrt(sigma / (rho0 R_eq)) at which the corners move.
+fn consistency(p: &SquareDropletParams) -> Checked {
+    let (half, what) = match p.shape {
+        Shape::Square => (
+            0.5 * p.length,
+            format!("half the side, length / 2 = {} m", 0.5 * p.length),
+        ),
+        Shape::Circle => (p.radius, format!("the radius = {} m", p.radius)),
+        Shape::Ellipse => (
+            p.semi_a.min(p.semi_b),
+            format!(
+                "the smaller semi-axis, min(semi_a, semi_b) = {} m",
+                p.semi_a.min(p.semi_b)
+            ),
+        ),
+    };
+    consistency::body_resolution(p.dx, half, &what)?;
+    let r_eq = equivalent_radius(p);
+    let u = consistency::capillary_speed(p.sigma, p.rho0, r_eq);
+    let how = format!("the capillary speed sqrt(sigma / (rho0 R_eq)), R_eq = {r_eq:.4e} m");
+    Ok(
+        consistency::sound_speed(p.c0, u, &how, p.density_error_limit)
+            .into_iter()
+            .collect(),
+    )
 }
 
 fn profile(p: Profile) -> Value {
@@ -105,7 +139,7 @@ pub fn case() -> CaseDef<SquareDropletParams> {
 }
 
 /// The particles of [`droplet_points`].
-fn scene_particles(p: &SquareDropletParams) -> f64 {
+pub(crate) fn scene_particles(p: &SquareDropletParams) -> f64 {
     match p.shape {
         Shape::Square => ((p.length / p.dx).round() + 1.0).powi(2),
         Shape::Circle => crate::size::disc(p.radius, p.dx),
@@ -153,13 +187,28 @@ struct Outcome {
     state: Particles,
 }
 
-fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
+/// The variant name of `scheme`: its name, `geometric-bounded` for the geometric scheme with a
+/// bound on its curvature.
+pub fn scheme_variant(p: &SquareDropletParams, scheme: CurvatureScheme) -> &'static str {
+    if scheme == CurvatureScheme::Geometric && p.geometric_curvature_bound_h > 0.0 {
+        "geometric-bounded"
+    } else {
+        scheme.name()
+    }
+}
+
+/// The case's run: every scheme of `schemes`, then the shifting variants.
+pub(crate) fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
     let mut ts = TimeSeries::new(&[
         "kinetic_energy_J_per_m",
         "max_density_error_rel",
         "ixx_m2",
         "iyy_m2",
         "mean_pressure_Pa",
+        conservation::MOMENTUM[0],
+        conservation::MOMENTUM[1],
+        conservation::ANGULAR_MOMENTUM,
+        conservation::MASS,
     ]);
     let r_eq = equivalent_radius(p);
     let mut out = CaseOutput::default();
@@ -167,14 +216,19 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     for &scheme in &p.schemes {
         // A scheme that makes the droplet blow up is a result, not a harness failure.
         if let Some(o) = out.keep_going(run_scheme(p, scheme, None, ctx, &mut ts))? {
-            outcomes.push((scheme.name().to_string(), o));
+            outcomes.push((scheme_variant(p, scheme).to_string(), o));
         }
     }
-    for &scheme in &p.shifting_schemes {
+    let shifting_schemes: &[CurvatureScheme] = if p.shifting_variants {
+        &p.shifting_schemes
+    } else {
+        &[]
+    };
+    for &scheme in shifting_schemes {
         for &run in &p.shifting {
             let o = run_scheme(p, scheme, Some(run), ctx, &mut ts);
             if let Some(o) = out.keep_going(o)? {
-                outcomes.push((run.variant(scheme.name()), o));
+                outcomes.push((run.variant(scheme_variant(p, scheme)), o));
             }
         }
     }
@@ -187,7 +241,7 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
             .map(|(_, o)| o.metrics.clone())
     };
     let mut changes = Vec::new();
-    for base in p.shifting_schemes.iter().map(|s| s.name()) {
+    for base in shifting_schemes.iter().map(|&s| scheme_variant(p, s)) {
         if let (Some(off), Some(on)) = (rows_of(base), rows_of(&ShiftingRun::Nominal.variant(base)))
         {
             changes.extend(shifted::change_rows(
@@ -226,10 +280,11 @@ fn run(p: &SquareDropletParams, ctx: &mut RunContext) -> Result<CaseOutput, Case
     );
     chart.legend = Legend::LowerLeft;
     // Half and twice alpha_s are in the metrics; they look like the nominal shifting here.
-    let half_double: Vec<String> = p
-        .shifting_schemes
+    let half_double: Vec<String> = shifting_schemes
         .iter()
-        .flat_map(|s| [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(s.name())))
+        .flat_map(|&s| {
+            [ShiftingRun::Half, ShiftingRun::Double].map(|r| r.variant(scheme_variant(p, s)))
+        })
         .collect();
     for (scheme, o) in outcomes.iter().filter(|(v, _)| !half_double.contains(v)) {
         let c = observe::centroid(&o.state);
@@ -308,6 +363,8 @@ pub fn scene(p: &SquareDropletParams, scheme: CurvatureScheme) -> (Particles, Ph
     let mut surface = SurfacePhysics::tension(p.sigma, scheme);
     if let Some(t) = surface.tension.as_mut() {
         t.delta = p.surface_delta.resolve(scheme);
+        t.options.geometric_max_curvature_h =
+            (p.geometric_curvature_bound_h > 0.0).then_some(p.geometric_curvature_bound_h);
     }
     physics.surface = Some(surface);
     physics.density_error_limit = Some(p.density_error_limit);
@@ -321,7 +378,7 @@ fn run_scheme(
     ctx: &mut RunContext,
     ts: &mut TimeSeries,
 ) -> Result<Outcome, CaseError> {
-    let variant = ShiftingRun::variant_of(shifting, scheme.name());
+    let variant = ShiftingRun::variant_of(shifting, scheme_variant(p, scheme));
     let variant = variant.as_str();
     let (particles, mut physics) = scene(p, scheme);
     if let Some(run) = shifting {
@@ -347,6 +404,7 @@ fn run_scheme(
                 .map(|i| sp.pressure[i])
                 .sum::<f64>()
                 / n;
+            let [px, py, l, m] = conservation::droplet_columns(sp);
             ts.push(
                 s.time(),
                 variant,
@@ -356,6 +414,10 @@ fn run_scheme(
                     ixx,
                     iyy,
                     mean_p,
+                    px,
+                    py,
+                    l,
+                    m,
                 ],
             );
         },
