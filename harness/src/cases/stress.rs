@@ -32,11 +32,12 @@ fn completed(out: &CaseOutput) -> Vec<String> {
         .collect()
 }
 
-/// Adds to every completed variant of a free droplet its conservation rows and the largest
-/// sampled density error (`peak_density_error`).
+/// Adds to every completed variant of a free droplet its travel rows
+/// ([`conservation::travel_rows`]; the wrapped case gives `mass_change` and the momentum
+/// drifts) and the largest sampled density error (`peak_density_error`).
 fn with_droplet_rows(mut out: CaseOutput, duration: f64, dx: f64) -> CaseOutput {
     for v in completed(&out) {
-        let mut rows = conservation::droplet_rows(&v, &out.timeseries, duration, dx);
+        let mut rows = conservation::travel_rows(&v, &out.timeseries, duration, dx);
         rows.push(conservation::peak_row(
             &v,
             &out.timeseries,
