@@ -263,11 +263,6 @@ impl Checkpoints {
         }
     }
 
-    /// The interval between checkpoints.
-    pub fn every(&self) -> Duration {
-        self.every
-    }
-
     /// How many legs that checkpoint the run has begun (0: the case's loops keep their
     /// samples outside a leg's record and write no checkpoint).
     pub fn legs_begun(&self) -> usize {

@@ -1,6 +1,7 @@
 //! Writing a case's report so that a failed run never leaves a half-written directory over an
 //! earlier good one: everything goes into a staging directory that is renamed into place.
 
+use std::collections::BTreeMap;
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -98,6 +99,25 @@ impl Drop for Staging {
             let _ = fs::remove_dir_all(&self.staging);
         }
     }
+}
+
+/// Every file under `dir` (recursively), by its path relative to `dir`, with its bytes: what
+/// the tests compare of two runs' outputs (determinism, resume, refused input).
+pub fn read_tree(dir: &Path) -> io::Result<BTreeMap<PathBuf, Vec<u8>>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d)? {
+            let p = e?.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).expect("below dir").to_path_buf();
+                out.insert(rel, fs::read(&p)?);
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Writes `path` by writing a temporary sibling and renaming it.

@@ -43,32 +43,12 @@ fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     a
 }
 
-/// Every file under `dir`, relative, with its bytes.
-fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push((
-                    p.strip_prefix(dir).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                ));
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
 /// The files of a case's report with what depends on the machine taken out: the wall-time
 /// rows of `metrics.csv` (unit s, particle-steps per second), `params.json`'s wall time and
 /// git state, and the README (it quotes the wall times).
 fn comparable(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    files(dir)
+    harness::output::read_tree(dir)
+        .unwrap()
         .into_iter()
         .map(|(p, bytes)| {
             let name = p.to_string_lossy().to_string();

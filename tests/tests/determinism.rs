@@ -2,7 +2,7 @@
 //! metrics (timings left out), time series and, with `--vtk`, every VTK file.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use harness::case::Profile;
 use harness::cases::registry;
@@ -17,23 +17,6 @@ struct Written {
     timeseries: String,
     /// Every file under CASE/vtk/ (the .pvd collections and the .vtu snapshots).
     vtk: BTreeMap<PathBuf, Vec<u8>>,
-}
-
-fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().to_path_buf();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
 }
 
 fn run_with(threads: usize, case: &str, layer: Value, vtk: Option<VtkOptions>) -> Written {
@@ -66,7 +49,7 @@ fn run_with(threads: usize, case: &str, layer: Value, vtk: Option<VtkOptions>) -
         .map(String::from)
         .collect();
     let vtk = if dir.join("vtk").exists() {
-        files(&dir.join("vtk"))
+        harness::output::read_tree(&dir.join("vtk")).unwrap()
     } else {
         BTreeMap::new()
     };
