@@ -18,6 +18,8 @@
 //! case also integrates the Eq. (25) delta across a flat lattice slab.
 
 use meltsph::geometry::{lattice_block, lattice_disc, ring_disc};
+
+use crate::random::SplitMix64;
 use meltsph::kernel::{CubicSpline, SphKernel};
 use meltsph::neighbours::{CellList, NeighbourList};
 use meltsph::surface::curvature::{self, FitForm, SurfaceInputs};
@@ -140,34 +142,20 @@ impl Shape {
     }
 }
 
-/// SplitMix64: a small deterministic generator of uniform numbers in [-1, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-}
-
 /// The particle positions of a shape of radius `r` at spacing `dx`.
-fn build(shape: Shape, r: f64, dx: f64, jitter: f64, rng: &mut Rng) -> Vec<Vec2> {
+fn build(shape: Shape, r: f64, dx: f64, jitter: f64, rng: &mut SplitMix64) -> Vec<Vec2> {
     match shape {
         Shape::Lattice => lattice_disc(Vec2::zeros(), r, dx),
         Shape::Jittered => lattice_disc(Vec2::zeros(), r, dx)
             .into_iter()
-            .map(|x| x + Vec2::new(rng.next(), rng.next()) * (jitter * dx))
+            .map(|x| x + Vec2::new(rng.symmetric(), rng.symmetric()) * (jitter * dx))
             .collect(),
         Shape::ExactRing => ring_disc(Vec2::zeros(), r, dx),
         Shape::NoisyRing(a) => {
             let mut pts = ring_disc(Vec2::zeros(), r, dx);
             let n0 = outer_ring_count(r, dx);
             for x in &mut pts[..n0] {
-                *x *= 1.0 + rng.next() * a * dx / r;
+                *x *= 1.0 + rng.symmetric() * a * dx / r;
             }
             pts
         }
@@ -236,7 +224,7 @@ fn run(p: &CircleCurvatureParams, ctx: &mut RunContext) -> Result<CaseOutput, Ca
         let shape_name = shape.name();
         for (k, &n) in p.r_over_dx.iter().enumerate() {
             let dx = r / n;
-            let mut rng = Rng(p.seed ^ ((s_idx as u64) << 32) ^ ((k as u64) << 16));
+            let mut rng = SplitMix64(p.seed ^ ((s_idx as u64) << 32) ^ ((k as u64) << 16));
             let pts = build(shape, r, dx, p.jitter, &mut rng);
             let sp = particles(&pts, dx);
             let t_config = Instant::now();

@@ -32,14 +32,11 @@
 //!   temperature at the end of the pulse, the largest speed and density error of the run, and
 //!   the energy audit (absorbed = stored + lost through the walls and the surface).
 
-use meltsph::laser::{AbsorptionGrid, Beam, Laser};
+use meltsph::laser::Beam;
 use meltsph::material::Material;
-use meltsph::physics::{DensityDiffusion, TensileCorrection, Xsph};
-use meltsph::shifting::{Barrier, Shifting};
-use meltsph::surface::{
-    CurvatureScheme, DetectionSettings, GradientScheme, Marangoni, SurfacePhysics, Tension,
-};
-use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, Vec2, observe};
+use meltsph::shifting::Barrier;
+use meltsph::surface::{CurvatureScheme, GradientScheme};
+use meltsph::{Kind, Particles, Physics, Simulation, Vec2, observe};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
@@ -47,6 +44,7 @@ use std::time::{Duration, Instant};
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
 use crate::case_params;
 use crate::consistency::{self, Checked};
+use crate::melt::{self, Frame};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
@@ -268,14 +266,16 @@ fn target(p: &TexturingParams, rho0: f64) -> Particles {
 fn physics(p: &TexturingParams, mat: &Material, variant: TexturingVariant, rho0: f64) -> Physics {
     let (c, _) = lattice(p);
     let w = c as f64 * p.dx;
-    let mut ph = Physics::new(p.dx, rho0, p.c0);
-    ph.kernel = KernelKind::CubicSpline;
-    ph.gravity = Vec2::new(0.0, -p.gravity);
-    ph.viscosity = Some(mat.viscosity_model());
-    ph.density_diffusion = (p.delta > 0.0).then(|| DensityDiffusion::hydrostatic(p.delta));
-    ph.xsph = (p.xsph > 0.0).then_some(Xsph { eps: p.xsph });
-    ph.conduction = Some(mat.conduction());
-    ph.laser = Some(Laser {
+    let mut ph = melt::melt_physics(&melt::MeltModel {
+        material: mat,
+        dx: p.dx,
+        rho0,
+        c0: p.c0,
+        gravity: p.gravity,
+        t0: p.t0,
+        delta: p.delta,
+        xsph: p.xsph,
+        tensile_correction: p.tensile_correction,
         beam: Beam::Pulse {
             energy: p.pulse_energy,
             duration: p.pulse_duration,
@@ -284,24 +284,14 @@ fn physics(p: &TexturingParams, mat: &Material, variant: TexturingVariant, rho0:
             radius: p.beam_radius,
         },
         absorptivity: p.absorptivity,
-        grid: AbsorptionGrid::covering(-0.5 * w, 0.5 * w, p.dx),
+        grid: (-0.5 * w, 0.5 * w),
+        curvature: variant.curvature(),
+        gradient: variant.gradient(),
+        recoil: variant.recoil(),
+        shifting_mach: (p.shifting && variant.shifting()).then_some(p.shifting_mach),
+        density_error_limit: p.density_error_limit,
     });
-    ph.losses = Some(mat.losses(p.t0, true));
-    ph.phase = Some(mat.phase_change());
-    ph.surface = Some(SurfacePhysics {
-        sigma: mat.surface_tension.clone(),
-        detection: DetectionSettings::default(),
-        tension: Some(Tension::new(variant.curvature())),
-        marangoni: Some(Marangoni::new(variant.gradient())),
-        recoil: variant.recoil().then(|| mat.vapour()),
-    });
-    ph.tensile_correction = (p.tensile_correction > 0.0).then(|| TensileCorrection {
-        eps: p.tensile_correction,
-        ..TensileCorrection::default()
-    });
-    ph.shifting = (p.shifting && variant.shifting()).then(|| Shifting::at_mach(p.shifting_mach));
     ph.barrier = p.barrier.then(|| Barrier::for_scene(ph.h(), p.c0));
-    ph.density_error_limit = Some(p.density_error_limit);
     ph
 }
 
@@ -343,137 +333,6 @@ const SNAPSHOT_US: [f64; 4] = [1.0, 4.0, 8.6, 11.0];
 /// When the melt's particle disorder is measured (us): the last snapshot of Fig. 11, the
 /// pool at its largest and flowing (at the end every particle is solid).
 const DISORDER_US: f64 = 11.0;
-
-/// A snapshot of the fields for the plots.
-#[derive(Serialize, Deserialize)]
-struct Frame {
-    time: f64,
-    /// Every particle of material.
-    material: Vec<FrameParticle>,
-}
-
-/// What a frame keeps of one particle of material.
-#[derive(Serialize, Deserialize)]
-struct FrameParticle {
-    pos: Vec2,
-    vel: Vec2,
-    kind: Kind,
-    /// Temperature (K).
-    t: f64,
-    /// The highest temperature reached so far (K).
-    max_t: f64,
-}
-
-impl Frame {
-    fn of(sim: &Simulation) -> Self {
-        let p = sim.particles();
-        let t = p.temperature.as_deref().expect("thermal");
-        let max_t = p
-            .max_temperature
-            .as_deref()
-            .expect("phase change records it");
-        Self {
-            time: sim.time(),
-            material: (0..p.len())
-                .filter(|&i| p.kind[i].is_material())
-                .map(|i| FrameParticle {
-                    pos: p.pos[i],
-                    vel: p.vel[i],
-                    kind: p.kind[i],
-                    t: t[i],
-                    max_t: max_t[i],
-                })
-                .collect(),
-        }
-    }
-}
-
-/// The surface height h(x) at the centres of the columns of width dx over [lo, lo + columns
-/// dx]: the top edge (centre + dx/2) of the highest particle of material whose centre lies
-/// within dx of the column's centre. The window is two columns wide so that the top layer,
-/// whose particles the flow has moved off the lattice, always has one in it (a window of one
-/// column misses the top particle where two neighbours straddle it, and reads the layer below
-/// as a spurious pit of one dx).
-fn surface_height(p: &Particles, lo: f64, columns: usize, dx: f64) -> Vec<(f64, f64)> {
-    let mut top = vec![f64::NEG_INFINITY; columns];
-    for i in 0..p.len() {
-        if !p.kind[i].is_material() {
-            continue;
-        }
-        let u = (p.pos[i].x - lo) / dx - 0.5;
-        let h = p.pos[i].y + 0.5 * dx;
-        // Columns c with |c - u| < 1.
-        let first = u.floor().max(0.0) as usize;
-        for c in [first, first + 1] {
-            if c < columns && (c as f64 - u).abs() < 1.0 {
-                top[c] = top[c].max(h);
-            }
-        }
-    }
-    top.iter()
-        .enumerate()
-        .filter(|(_, h)| h.is_finite())
-        .map(|(c, &h)| (lo + (c as f64 + 0.5) * dx, h))
-        .collect()
-}
-
-/// The melt-pool boundary: for each column of width dx, the lower edge (centre + dx/2, as a
-/// depth below y = 0) of its deepest ever-melted particle; columns without one are left out.
-fn melt_boundary(melted: &[Vec2], lo: f64, columns: usize, dx: f64) -> Vec<(f64, f64)> {
-    let mut deepest = vec![f64::NAN; columns];
-    for x in melted {
-        let c = ((x.x - lo) / dx).floor();
-        if c >= 0.0 && (c as usize) < columns {
-            let d = -x.y + 0.5 * dx;
-            let slot = &mut deepest[c as usize];
-            if !(*slot >= d) {
-                *slot = d;
-            }
-        }
-    }
-    deepest
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| d.is_finite())
-        .map(|(c, &d)| (lo + (c as f64 + 0.5) * dx, d))
-        .collect()
-}
-
-/// The deepest point below y = 0 of the isotherm `level` (m): in each column of width dx, the
-/// depth at which T falls below `level` from the top, linear between particle centres (0 when
-/// no column reaches it). `scratch` holds (column, depth, T) of the particles between calls.
-fn isotherm_depth(
-    p: &Particles,
-    lo: f64,
-    columns: usize,
-    dx: f64,
-    level: f64,
-    scratch: &mut Vec<(usize, f64, f64)>,
-) -> f64 {
-    let t = p.temperature.as_deref().expect("thermal");
-    scratch.clear();
-    for i in 0..p.len() {
-        if !p.kind[i].is_material() {
-            continue;
-        }
-        let c = ((p.pos[i].x - lo) / dx).floor();
-        if c >= 0.0 && (c as usize) < columns {
-            scratch.push((c as usize, -p.pos[i].y, t[i]));
-        }
-    }
-    // Stable: by column, then from the top down.
-    scratch.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let mut deepest = 0.0f64;
-    for run in scratch.chunk_by(|a, b| a.0 == b.0) {
-        if run[0].2 < level {
-            continue;
-        }
-        if let Some(d) = slab::crossing_depth(run.iter().map(|&(_, d, t)| (d, t)), level) {
-            deepest = deepest.max(d);
-        }
-    }
-    deepest
-}
 
 /// What a run records as it samples (a checkpoint holds it with the simulation's state).
 #[derive(Serialize, Deserialize)]
@@ -652,7 +511,7 @@ fn run_variant(
             rec.snapshots_taken += 1;
         }
         if t >= rec.next_sample * (1.0 - 1e-12) {
-            let iso = isotherm_depth(pp, lo, columns, dx, tm, &mut columns_scratch);
+            let iso = melt::isotherm_depth(pp, lo, columns, dx, tm, &mut columns_scratch);
             if iso > rec.deepest_isotherm {
                 rec.deepest_isotherm = iso;
                 rec.deepest_time = t;
@@ -737,7 +596,7 @@ fn run_variant(
         .filter(|&i| sp.kind[i].is_material() && phase.ever_melted(max_t[i]))
         .map(|i| sp.pos[i])
         .collect();
-    let surface = surface_height(sp, lo, columns, dx);
+    let surface = melt::surface_height(sp, lo, columns, dx);
     let balance = sim.energy_balance().expect("heat transfer is on");
 
     let um = 1.0e6;
@@ -843,7 +702,7 @@ fn run_variant(
         peak_to_valley,
         frames,
         surface,
-        boundary: melt_boundary(&melted, lo, columns, dx),
+        boundary: melt::melt_boundary(&melted, lo, columns, dx),
         history,
     })
 }
@@ -865,32 +724,6 @@ struct PaperResult {
     deepest_melt_us: f64,
     melt_depth_um: f64,
     peak_to_valley_um: f64,
-}
-
-/// The mean velocity of the fluid particles in cells of `cell` (m): one arrow per cell, from
-/// the cell's mean position, `scale` (s) long per m/s.
-fn velocity_arrows(frame: &Frame, cell: f64, scale: f64) -> Vec<((f64, f64), (f64, f64))> {
-    let mut cells: std::collections::BTreeMap<(i64, i64), (Vec2, Vec2, f64)> =
-        std::collections::BTreeMap::new();
-    for q in frame.material.iter().filter(|q| q.kind == Kind::Fluid) {
-        let key = (
-            (q.pos.x / cell).floor() as i64,
-            (q.pos.y / cell).floor() as i64,
-        );
-        let e = cells
-            .entry(key)
-            .or_insert((Vec2::zeros(), Vec2::zeros(), 0.0));
-        e.0 += q.pos;
-        e.1 += q.vel;
-        e.2 += 1.0;
-    }
-    cells
-        .values()
-        .map(|&(x, u, n)| {
-            let (x, u) = (x / n, u / n);
-            ((x.x, x.y), (u.x * scale, u.y * scale))
-        })
-        .collect()
 }
 
 /// One line per variant of a quantity of the sampled history (t, peak T, isotherm depth).
@@ -954,7 +787,7 @@ fn plots(
                     .map(|q| ((q.pos.x, q.pos.y), q.t))
                     .collect(),
                 walls: Vec::new(),
-                arrows: velocity_arrows(f, 3.0 * p.dx, arrow_scale),
+                arrows: melt::velocity_arrows(f, 3.0 * p.dx, arrow_scale),
                 range: Some((p.t0, mat.boiling_temperature)),
                 length_unit: (1.0e-6, "um"),
                 radius,
