@@ -722,35 +722,48 @@ impl ParticleMap {
                 .map_err(|e| anyhow!("{e:?}"))?;
         }
         // Colour bar.
-        let mut bar = ChartBuilder::on(&right)
-            .margin_top(70)
-            .margin_bottom(75)
-            .margin_right(95)
-            .y_label_area_size(0)
-            .right_y_label_area_size(85)
-            .caption(&self.field_label, (FONT, 18))
-            .build_cartesian_2d(0.0..1.0, vmin..vmax)
-            .map_err(|e| anyhow!("{e:?}"))?;
-        bar.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .label_style((FONT, 16))
-            .y_label_formatter(&|v| tick_label(*v, vmax - vmin))
-            .draw()
-            .map_err(|e| anyhow!("{e:?}"))?;
-        let n = 100;
-        bar.draw_series((0..n).map(|k| {
-            let a = vmin + span * k as f64 / n as f64;
-            let b = vmin + span * (k + 1) as f64 / n as f64;
-            Rectangle::new(
-                [(0.0, a), (1.0, b)],
-                colormap((k as f64 + 0.5) / n as f64).filled(),
-            )
-        }))
-        .map_err(|e| anyhow!("{e:?}"))?;
+        colour_bar(&right, &self.field_label, vmin, vmax)?;
         root.present().map_err(|e| anyhow!("{e:?}"))?;
         Ok(())
     }
+}
+
+/// The colour bar of a map: the colour map from `vmin` to `vmax` with its ticks, captioned
+/// `label`, in the area `right`.
+fn colour_bar(
+    right: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+    label: &str,
+    vmin: f64,
+    vmax: f64,
+) -> anyhow::Result<()> {
+    let span = (vmax - vmin).max(1e-300);
+    let mut bar = ChartBuilder::on(right)
+        .margin_top(70)
+        .margin_bottom(75)
+        .margin_right(95)
+        .y_label_area_size(0)
+        .right_y_label_area_size(85)
+        .caption(label, (FONT, 18))
+        .build_cartesian_2d(0.0..1.0, vmin..vmax)
+        .map_err(|e| anyhow!("{e:?}"))?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style((FONT, 16))
+        .y_label_formatter(&|v| tick_label(*v, vmax - vmin))
+        .draw()
+        .map_err(|e| anyhow!("{e:?}"))?;
+    let n = 100;
+    bar.draw_series((0..n).map(|k| {
+        let a = vmin + span * k as f64 / n as f64;
+        let b = vmin + span * (k + 1) as f64 / n as f64;
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            colormap((k as f64 + 0.5) / n as f64).filled(),
+        )
+    }))
+    .map_err(|e| anyhow!("{e:?}"))?;
+    Ok(())
 }
 
 /// One colour per time (SPH dots and the analytic line of the same time alike): the series'
@@ -817,5 +830,171 @@ mod tests {
             c.emptiest_corner((0.0, 19.0), (0.0, 19.0)),
             Legend::UpperRight
         );
+    }
+}
+
+/// A map of a scalar over a grid of two parameters (a process map): one coloured cell per
+/// grid point, labelled with its value and an optional second line, with a colour bar and
+/// optional curves drawn over it (a regime boundary).
+#[derive(Clone, Debug)]
+pub struct HeatMap {
+    /// Title.
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// Name and unit of the field, for the colour bar.
+    pub field_label: String,
+    /// The grid's x values (ascending) and y values (ascending).
+    pub x: Vec<f64>,
+    /// See `x`.
+    pub y: Vec<f64>,
+    /// `values[j][i]` at (x[i], y[j]); NaN draws a grey cell.
+    pub values: Vec<Vec<f64>>,
+    /// A second line of text in each cell (same layout as `values`), or empty.
+    pub notes: Vec<Vec<String>>,
+    /// Curves over the map, clipped to it: label and points.
+    pub curves: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+impl HeatMap {
+    /// The edges of the cells along one axis: midpoints between grid values, and half a
+    /// spacing beyond the ends.
+    fn edges(v: &[f64]) -> Vec<f64> {
+        let n = v.len();
+        if n == 1 {
+            return vec![0.5 * v[0], 1.5 * v[0]];
+        }
+        let mut e = Vec::with_capacity(n + 1);
+        e.push(v[0] - 0.5 * (v[1] - v[0]));
+        for k in 0..n - 1 {
+            e.push(0.5 * (v[k] + v[k + 1]));
+        }
+        e.push(v[n - 1] + 0.5 * (v[n - 1] - v[n - 2]));
+        e
+    }
+
+    /// Draws the map into a PNG file.
+    pub fn save(&self, path: &Path) -> anyhow::Result<()> {
+        init_font();
+        anyhow::ensure!(
+            !self.x.is_empty() && self.values.len() == self.y.len(),
+            "a heat map needs a value per grid point ({})",
+            path.display()
+        );
+        let (ex, ey) = (Self::edges(&self.x), Self::edges(&self.y));
+        let (x0, x1) = (ex[0], ex[ex.len() - 1]);
+        let (y0, y1) = (ey[0], ey[ey.len() - 1]);
+        let finite = self.values.iter().flatten().filter(|v| v.is_finite());
+        let (vmin, vmax) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+        let (vmin, vmax) = if vmin < vmax {
+            (vmin, vmax)
+        } else if vmin.is_finite() {
+            (vmin - 0.5, vmin + 0.5)
+        } else {
+            (0.0, 1.0)
+        };
+        let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+        let bar_w = 190u32;
+        let (left, right) = root.split_horizontally(SIZE.0 - bar_w);
+        let mut chart = ChartBuilder::on(&left)
+            .caption(&self.title, (FONT, 24))
+            .margin(15)
+            .x_label_area_size(60)
+            .y_label_area_size(90)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| anyhow!("{e:?}"))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style((FONT, 18))
+            .axis_desc_style((FONT, 22))
+            .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+            .y_label_formatter(&|v| tick_label(*v, y1 - y0))
+            .draw()
+            .map_err(|e| anyhow!("{e:?}"))?;
+        let span = vmax - vmin;
+        for (j, row) in self.values.iter().enumerate() {
+            for (i, &v) in row.iter().enumerate() {
+                let c = if v.is_finite() {
+                    colormap((v - vmin) / span)
+                } else {
+                    RGBColor(190, 190, 190)
+                };
+                chart
+                    .draw_series([Rectangle::new(
+                        [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
+                        c.filled(),
+                    )])
+                    .map_err(|e| anyhow!("{e:?}"))?;
+                // Dark text on the light end of the map, white on the dark end.
+                let ink = if v.is_finite() && (v - vmin) / span > 0.6 {
+                    BLACK
+                } else {
+                    WHITE
+                };
+                let note = self.notes.get(j).and_then(|r| r.get(i));
+                let text = if v.is_finite() {
+                    format!("{v:.1}")
+                } else {
+                    "-".into()
+                };
+                let style = TextStyle::from((FONT, 20).into_font()).color(&ink).pos(
+                    plotters::style::text_anchor::Pos::new(
+                        plotters::style::text_anchor::HPos::Center,
+                        plotters::style::text_anchor::VPos::Center,
+                    ),
+                );
+                let small = TextStyle::from((FONT, 15).into_font()).color(&ink).pos(
+                    plotters::style::text_anchor::Pos::new(
+                        plotters::style::text_anchor::HPos::Center,
+                        plotters::style::text_anchor::VPos::Center,
+                    ),
+                );
+                chart
+                    .draw_series([Text::new(text, (self.x[i], self.y[j]), style)])
+                    .map_err(|e| anyhow!("{e:?}"))?;
+                if let Some(n) = note {
+                    let below = self.y[j] - 0.22 * (ey[j + 1] - ey[j]);
+                    chart
+                        .draw_series([Text::new(n.clone(), (self.x[i], below), small.clone())])
+                        .map_err(|e| anyhow!("{e:?}"))?;
+                }
+            }
+        }
+        let ink = RGBColor(200, 30, 30);
+        for (label, pts) in &self.curves {
+            let inside: Vec<(f64, f64)> = pts
+                .iter()
+                .copied()
+                .filter(|&(x, y)| x >= x0 && x <= x1 && y >= y0 && y <= y1)
+                .collect();
+            if inside.len() >= 2 {
+                chart
+                    .draw_series(LineSeries::new(inside, ink.stroke_width(3)))
+                    .map_err(|e| anyhow!("{e:?}"))?
+                    .label(label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], ink.stroke_width(3))
+                    });
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font((FONT, 16))
+                    .position(SeriesLabelPosition::UpperLeft)
+                    .draw()
+                    .map_err(|e| anyhow!("{e:?}"))?;
+            }
+        }
+        colour_bar(&right, &self.field_label, vmin, vmax)?;
+        root.present().map_err(|e| anyhow!("{e:?}"))?;
+        Ok(())
     }
 }

@@ -149,6 +149,8 @@ case_tests! {
     stefan_melting => "stefan-melting",
     moving_source => "moving-source",
     texturing_ti6al4v => "texturing-ti6al4v",
+    lpbf_316l => "lpbf-316l",
+    lpbf_process_map => "lpbf-process-map",
     stress_collision_fast => "stress-collision-fast",
     stress_sigma => "stress-sigma",
     stress_low_viscosity => "stress-low-viscosity",
@@ -156,6 +158,7 @@ case_tests! {
     stress_ellipse => "stress-ellipse",
     stress_ellipse_bounded => "stress-ellipse-bounded",
     stress_texturing_2x => "stress-texturing-2x",
+    stress_lpbf_300w => "stress-lpbf-300w",
 }
 
 #[test]

@@ -10,8 +10,10 @@ pub mod dam_break;
 pub mod droplet_collision;
 pub mod droplet_drift;
 pub mod hydrostatic;
+pub mod lpbf;
 pub mod marangoni_layer;
 pub mod moving_source;
+pub mod process_map;
 pub mod shifting_stress;
 pub mod square_droplet;
 pub mod stefan_melting;
@@ -52,6 +54,8 @@ pub fn registry() -> Vec<&'static dyn Case> {
                 leak(stefan_melting::case().with_report(stefan_melting::REPORT)),
                 leak(moving_source::case().with_report(moving_source::REPORT)),
                 leak(texturing::case().with_report(texturing::REPORT)),
+                leak(lpbf::case()),
+                leak(process_map::case()),
                 leak(stress::collision_fast_case()),
                 leak(stress::sigma_case()),
                 leak(stress::low_viscosity_case()),
@@ -59,6 +63,7 @@ pub fn registry() -> Vec<&'static dyn Case> {
                 leak(stress::ellipse_case()),
                 leak(stress::ellipse_bounded_case()),
                 leak(stress::texturing_2x_case()),
+                leak(stress::lpbf_300w_case()),
             ]
         })
         .clone()

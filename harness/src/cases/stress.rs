@@ -9,6 +9,7 @@ use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext};
 use crate::cases::droplet_collision::{self, DropletCollisionParams};
+use crate::cases::lpbf::{self, LpbfParams};
 use crate::cases::square_droplet::{self, SquareDropletParams};
 use crate::cases::texturing::{self, TexturingParams};
 use crate::conservation;
@@ -219,5 +220,39 @@ pub fn texturing_2x_case() -> CaseDef<TexturingParams> {
         profile,
         run,
         particles: texturing::scene_particles,
+    }
+}
+
+/// `stress-lpbf-300w`: the LPBF track (lpbf-316l) at 300 W, half again the paper's largest power,
+/// on the powder: the melt is hotter and faster; the run must complete without ejecting a
+/// particle, its density error and energy audit within the paper's bounds, its mass exact.
+pub fn lpbf_300w_case() -> CaseDef<LpbfParams> {
+    fn profile(p: Profile) -> Value {
+        let stress = json!({"variants": ["300W"]});
+        match p {
+            Profile::Quick => with(
+                stress,
+                json!({
+                    "dx": 4.0e-6, "track_length": 100.0e-6, "margin": 40.0e-6,
+                    "cooling_time": 10.0e-6, "c0": 150.0
+                }),
+            ),
+            Profile::Standard | Profile::Full => with(stress, json!({})),
+        }
+    }
+    fn run(p: &LpbfParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
+        let mut out = lpbf::run(p, ctx)?;
+        for v in completed(&out) {
+            let rows = conservation::mass_rows(&v, &out.timeseries);
+            out.metrics.extend(rows);
+        }
+        Ok(out)
+    }
+    CaseDef {
+        id: "stress-lpbf-300w",
+        description: "stress: the LPBF track (Section 6.2, Table 4) at 300 W on the powder: completes, no ejection, backward flow, density error, mass and the energy audit",
+        profile,
+        run,
+        particles: lpbf::scene_particles,
     }
 }
