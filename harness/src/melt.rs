@@ -205,6 +205,9 @@ pub struct MeltModel<'a> {
     pub recoil: bool,
     /// Particle shifting at alpha_s = this Mach number (None: off).
     pub shifting_mach: Option<f64>,
+    /// Whether a shifted particle carries its density and enthalpy to its new position (the
+    /// first-order Taylor correction of Sun et al. 2019; it does not conserve sum m h).
+    pub shifting_taylor: bool,
     /// The density error that stops a run.
     pub density_error_limit: f64,
 }
@@ -245,7 +248,10 @@ pub fn melt_physics(m: &MeltModel) -> meltsph::Physics {
         eps: m.tensile_correction,
         ..TensileCorrection::default()
     });
-    ph.shifting = m.shifting_mach.map(meltsph::shifting::Shifting::at_mach);
+    ph.shifting = m.shifting_mach.map(|mach| meltsph::shifting::Shifting {
+        taylor_correction: m.shifting_taylor,
+        ..meltsph::shifting::Shifting::at_mach(mach)
+    });
     ph.density_error_limit = Some(m.density_error_limit);
     ph
 }

@@ -201,6 +201,8 @@ case_params! {
         shifting: bool = true, "-", Allowed::Any;
         /// Mach number that sets alpha_s = Ma (Sun et al. 2017): the largest melt speed over c0.
         shifting_mach: f64 = 0.04, "1", Allowed::open_closed(0.0, 1.0);
+        /// A shifted particle carries its density and enthalpy to its new position (first-order Taylor correction, as texturing-ti6al4v); it does not conserve the enthalpy sum (README, 'Shifting and the energy audit').
+        shifting_taylor: bool = true, "-", Allowed::Any;
         /// Variants to run.
         variants: Vec<LpbfVariant> = LpbfVariant::defaults(), "-", Allowed::OneOf(LpbfVariant::NAMES);
         /// The longest time after the beam switches off: the run ends earlier, when every particle is solid again.
@@ -417,6 +419,7 @@ fn physics(p: &LpbfParams, mat: &Material, power: f64, variant: LpbfVariant, rho
         gradient,
         recoil: false,
         shifting_mach: p.shifting.then_some(p.shifting_mach),
+        shifting_taylor: p.shifting_taylor,
         density_error_limit: p.density_error_limit,
     })
 }

@@ -395,13 +395,16 @@ fn plots(
         "P / sqrt(v) (W / (m/s)^0.5)",
         "melt depth below the substrate top (um)",
     );
-    chart.legend = Legend::UpperLeft;
-    for &v in &speeds {
+    // Lower right: the depths rise to the upper left of the chart's width (the transition line
+    // lies far right).
+    chart.legend = Legend::LowerRight;
+    for (k, &v) in speeds.iter().enumerate() {
         let pts: Vec<(f64, f64)> = powers
             .iter()
             .filter_map(|&w| at(w, v).map(|q| (w / v.sqrt(), q.melt_depth * um)))
             .collect();
-        chart.add(Series::new(format!("v = {v} m/s"), pts, Mark::LineDots));
+        let colour = crate::plot::PALETTE[k % crate::plot::PALETTE.len()];
+        chart.add(Series::new(format!("v = {v} m/s"), pts, Mark::LineDots).color(colour));
     }
     // Delta H / h_s = threshold is one value of P / sqrt(v).
     let x_transition = p.keyhole_threshold / (per_watt(1.0));

@@ -289,6 +289,7 @@ fn physics(p: &TexturingParams, mat: &Material, variant: TexturingVariant, rho0:
         gradient: variant.gradient(),
         recoil: variant.recoil(),
         shifting_mach: (p.shifting && variant.shifting()).then_some(p.shifting_mach),
+        shifting_taylor: true,
         density_error_limit: p.density_error_limit,
     });
     ph.barrier = p.barrier.then(|| Barrier::for_scene(ph.h(), p.c0));
