@@ -119,6 +119,8 @@ const HUGE: &[(&str, &[&str])] = &[
     ("stefan-melting", &["front_depth=1"]),
     ("moving-source", &["dx_over_length=0.01", "time_factor=10"]),
     ("texturing-ti6al4v", &["dx=1e-7", "half_width=1e-3"]),
+    ("lpbf-316l", &["track_length=0.1"]),
+    ("lpbf-process-map", &["track_length=0.5"]),
     ("stress-collision-fast", &["dx=1e-8"]),
     ("stress-sigma", &["dx=1e-8"]),
     ("stress-low-viscosity", &["dx=1e-8"]),
@@ -126,6 +128,7 @@ const HUGE: &[(&str, &[&str])] = &[
     ("stress-ellipse", &["dx=1e-8"]),
     ("stress-ellipse-bounded", &["dx=1e-8"]),
     ("stress-texturing-2x", &["dx=1e-7", "half_width=1e-3"]),
+    ("stress-lpbf-300w", &["track_length=0.1"]),
 ];
 
 #[test]
