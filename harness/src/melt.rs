@@ -167,6 +167,43 @@ pub fn velocity_arrows(frame: &Frame, cell: f64, scale: f64) -> Vec<((f64, f64),
         .collect()
 }
 
+/// How many particles are fluid, and the hottest temperature of the material (K): what the
+/// laser cases read from the state at every pass of their sampling loops.
+pub fn fluid_and_hottest(p: &Particles) -> (usize, f64) {
+    let temp = p.temperature.as_deref().expect("thermal");
+    let (mut fluid, mut hottest) = (0usize, 0.0f64);
+    for i in 0..p.len() {
+        if p.kind[i] == Kind::Fluid {
+            fluid += 1;
+        }
+        if p.kind[i].is_material() {
+            hottest = hottest.max(temp[i]);
+        }
+    }
+    (fluid, hottest)
+}
+
+/// The melting and boiling temperatures as dashed levels from t = 0 to `t_end` (the unit of
+/// the chart's time axis), for a chart of the peak temperature against time.
+pub fn phase_levels(mat: &meltsph::material::Material, t_end: f64) -> Vec<crate::plot::Series> {
+    use crate::plot::{Mark, Series};
+    let tm = mat.melting_temperature;
+    let tb = mat.boiling_temperature;
+    [
+        (tm, format!("T_m = {tm:.0} K"), plotters::style::BLACK),
+        (
+            tb,
+            format!("T_b = {tb:.0} K"),
+            plotters::style::RGBColor(200, 30, 30),
+        ),
+    ]
+    .into_iter()
+    .map(|(level, label, colour)| {
+        Series::new(label, vec![(0.0, level), (t_end, level)], Mark::Dashed).color(colour)
+    })
+    .collect()
+}
+
 /// The model of a laser-melted target, as the applications of Section 6 run it: the settings
 /// that [`melt_physics`] assembles.
 #[derive(Clone, Debug)]

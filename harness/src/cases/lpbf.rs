@@ -687,16 +687,7 @@ pub fn run_track(
         let rec = &mut leg.record;
         let t = sim.time();
         let pp = sim.particles();
-        let temp = pp.temperature.as_deref().expect("thermal");
-        let (mut fluid, mut hottest) = (0usize, 0.0f64);
-        for i in 0..pp.len() {
-            if pp.kind[i] == Kind::Fluid {
-                fluid += 1;
-            }
-            if pp.kind[i].is_material() {
-                hottest = hottest.max(temp[i]);
-            }
-        }
+        let (fluid, hottest) = melt::fluid_and_hottest(pp);
         rec.max_temperature = rec.max_temperature.max(hottest);
         let density_error = observe::max_density_error(pp, rho0);
         rec.max_speed = rec.max_speed.max(observe::max_speed(pp));
@@ -1302,17 +1293,8 @@ fn plots(
         );
     }
     let t_end = tracks.iter().map(|(_, t)| t.end_time).fold(0.0, f64::max) * us;
-    for (level, label, colour) in [
-        (tm, format!("T_m = {tm:.0} K"), plotters::style::BLACK),
-        (
-            mat.boiling_temperature,
-            format!("T_b = {:.0} K", mat.boiling_temperature),
-            plotters::style::RGBColor(200, 30, 30),
-        ),
-    ] {
-        peak.add(
-            Series::new(label, vec![(0.0, level), (t_end, level)], Mark::Dashed).color(colour),
-        );
+    for s in melt::phase_levels(mat, t_end) {
+        peak.add(s);
     }
     let file = "peak_temperature.png".to_string();
     peak.save(&ctx.out.join(&file))?;
