@@ -216,7 +216,9 @@ case_params! {
 }
 
 /// The consistency check: a grain must span the coarsest disc the curvature schemes are
-/// measured on, and the track must fit a steady part.
+/// measured on. (A track shorter than about 1.5 beam radii has no steady part: its rows of the
+/// steady part are NaN and fail their gates; it is not refused here, since a check relating two
+/// keys would blame `track_length` when `beam_radius` was the key set.)
 fn consistency(p: &LpbfParams) -> Checked {
     consistency::body_resolution(
         p.dx,
@@ -224,17 +226,6 @@ fn consistency(p: &LpbfParams) -> Checked {
         &format!(
             "a powder grain's radius, powder_diameter / 2 = {} m",
             0.5 * p.powder_diameter
-        ),
-    )?;
-    consistency::inside(
-        "track_length",
-        p.track_length,
-        3.0 * p.beam_radius,
-        f64::INFINITY,
-        "m",
-        &format!(
-            "the tracks with a steady part: at least 3 beam radii (3 beam_radius = {} m)",
-            3.0 * p.beam_radius
         ),
     )?;
     Ok(Vec::new())
