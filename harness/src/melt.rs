@@ -242,8 +242,9 @@ pub struct MeltModel<'a> {
     pub recoil: bool,
     /// Particle shifting at alpha_s = this Mach number (None: off).
     pub shifting_mach: Option<f64>,
-    /// Whether a shifted particle carries its density and enthalpy to its new position (the
-    /// first-order Taylor correction of Sun et al. 2019; it does not conserve sum m h).
+    /// Whether a shifted particle carries its density, and its enthalpy where its stencil lies
+    /// on one side of the phase band, to its new position (the first-order Taylor correction of
+    /// Sun et al. 2019; [`meltsph::shifting`]).
     pub shifting_taylor: bool,
     /// The density error that stops a run.
     pub density_error_limit: f64,

@@ -17,6 +17,16 @@
 //! its density, velocity and enthalpy to its new position, phi_i + dr_i . grad phi_i, with the
 //! gradient renormalised by the particle's first-moment matrix over its material neighbours
 //! (exact for a linear field, also under a truncated support).
+//! The enthalpy is not carried where the particle's stencil (itself and its material
+//! neighbours) reaches into the phase-change band [T_s*, T_l*], or across it: h(T) has kinks
+//! at both ends of the band, whose heat capacity holds the latent heat (3294 J/(kg K) in
+//! 316L's 100 K band, 3.5-4.6 times the c_p on either side, Table 4), and the stencil of 2h = 3 dx spans the band in a
+//! melt pool, so h is not the linear field the correction is exact for. There the carry moves
+//! latent heat with the shift and creates energy: in `lpbf-316l` (quick, 100 W) it was 2.9 %
+//! of the absorbed energy, all of it from particles whose enthalpy changes by more than L_m
+//! across one spacing, and it deepened the pool from 2.5 to 4.5 um; without it the audit
+//! closes to 0.15 %. Such a particle keeps its enthalpy (conservative: the heat moves with
+//! it); the density, and the velocity where it is carried, are carried as everywhere.
 //!
 //! **Barrier forces** (Eqs. 54-55, after ref. [9]): between two particles closer than
 //! r_b* = 0.9 dx, an elastic and a viscous repulsion along r_ij,
@@ -33,6 +43,7 @@ use serde::{Deserialize, Serialize};
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles};
+use crate::phase::PhaseChange;
 use crate::surface::SurfaceClass;
 use crate::{Mat2, Vec2};
 
@@ -148,7 +159,8 @@ pub fn surface_direction(rf: Vec2, scale: f64) -> Option<Vec2> {
 
 /// Eqs. (49)-(53) and the gradients of the Taylor correction, for every particle into `out`
 /// (zero for fixed and surface particles). `class` is the detected surface set of the same
-/// state.
+/// state. With a `phase` change, the enthalpy gradient is zero (the enthalpy not carried)
+/// where the stencil reaches into its band (module documentation).
 #[allow(clippy::too_many_arguments)]
 pub fn shifts<K: SphKernel>(
     kernel: &K,
@@ -158,6 +170,7 @@ pub fn shifts<K: SphKernel>(
     p: &Particles,
     class: &[SurfaceClass],
     neighbours: &NeighbourList,
+    phase: Option<&PhaseChange>,
     out: &mut Vec<Shift>,
 ) {
     let h = kernel.h();
@@ -166,6 +179,8 @@ pub fn shifts<K: SphKernel>(
     let scale = settings.alpha * h * h;
     let cap = settings.max_shift_over_dx * dx;
     let enthalpy = p.enthalpy.as_deref();
+    // The temperatures that decide whether a stencil reaches into the phase band.
+    let band = phase.zip(p.temperature.as_deref());
     out.resize(p.len(), Shift::default());
     out.par_iter_mut()
         .enumerate()
@@ -183,6 +198,11 @@ pub fn shifts<K: SphKernel>(
             // differences of each field.
             let mut a = Mat2::zeros();
             let (mut d_rho, mut d_u, mut d_h) = (Vec2::zeros(), Mat2::zeros(), Vec2::zeros());
+            // Whether the stencil lies on one side of the phase band (liquid or solid whole).
+            let one_phase = |t: f64, (ph, _): (&PhaseChange, &[f64])| {
+                (t < ph.solidus) as u8 | ((t > ph.liquidus) as u8) << 1
+            };
+            let mut sides = band.map_or(0b11, |b| one_phase(b.1[i], b));
             for &j in neighbours.of(i) {
                 let j = j as usize;
                 let rij = ri - p.pos[j];
@@ -212,6 +232,9 @@ pub fn shifts<K: SphKernel>(
                     if let Some(e) = enthalpy {
                         d_h += grad * ((e[j] - e[i]) * vol);
                     }
+                    if let Some(b) = band {
+                        sides &= one_phase(b.1[j], b);
+                    }
                 }
             }
             let mut dr = -scale * sum;
@@ -234,7 +257,9 @@ pub fn shifts<K: SphKernel>(
                 let l = a.try_inverse().map_or(Mat2::identity(), |m| m.transpose());
                 o.grad_rho = l * d_rho;
                 o.grad_u = d_u * l.transpose();
-                o.grad_h = l * d_h;
+                if sides != 0 {
+                    o.grad_h = l * d_h;
+                }
             }
         });
 }

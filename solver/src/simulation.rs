@@ -975,6 +975,7 @@ impl Simulation {
                 &self.particles,
                 class,
                 &self.neighbours,
+                self.physics.phase.as_ref(),
                 &mut self.shifts,
             )
         });

@@ -6,6 +6,7 @@
 
 use meltsph::geometry::lattice_block;
 use meltsph::kernel::{CubicSpline, SphKernel};
+use meltsph::phase::PhaseChange;
 use meltsph::shifting::{self, Barrier, Shift, Shifting};
 use meltsph::surface::SurfaceClass;
 use meltsph::surface::detection::{DetectionSettings, detect};
@@ -34,7 +35,7 @@ fn nearest(p: &Particles, x: Vec2) -> usize {
 
 /// The shifts of a scene and its detected surface set.
 fn shifts_of(p: &Particles, s: &Shifting) -> (Vec<Shift>, Vec<SurfaceClass>) {
-    shifts_with_kinds(p, s, &[])
+    shifts_with_kinds(p, s, &[], None)
 }
 
 /// [`shifts_of`] with the kinds of some particles (by id) changed after the neighbour search.
@@ -42,6 +43,7 @@ fn shifts_with_kinds(
     p: &Particles,
     s: &Shifting,
     kinds: &[(usize, Kind)],
+    phase: Option<&PhaseChange>,
 ) -> (Vec<Shift>, Vec<SurfaceClass>) {
     let mut sim = Simulation::new(p.clone(), Physics::new(DX, RHO, 10.0)).unwrap();
     sim.compute_rates();
@@ -58,7 +60,7 @@ fn shifts_with_kinds(
     let mut class = Vec::new();
     detect(&k, p, list, &m, &DetectionSettings::default(), &mut class);
     let mut out = Vec::new();
-    shifting::shifts(&k, s, DX, RHO, p, &class, list, &mut out);
+    shifting::shifts(&k, s, DX, RHO, p, &class, list, phase, &mut out);
     // The simulation may re-order: return in the order of `p`'s ids.
     let index = p.index_of_id();
     (
@@ -212,6 +214,7 @@ fn walls_and_solids_are_never_shifted() {
         &p,
         &Shifting::default(),
         &[(w, Kind::Wall), (s, Kind::Solid)],
+        None,
     );
     assert_eq!(sh[w].dr, Vec2::zeros());
     assert_eq!(sh[s].dr, Vec2::zeros());
@@ -263,6 +266,66 @@ fn the_taylor_correction_carries_a_linear_field_exactly() {
         assert!((hj - h).abs() < 1e-9 * h.abs().max(1.0), "h {hj} vs {h}");
         assert_eq!(kept.vel[j], p.vel[j]);
         assert_eq!((kept.pos[j], kept.rho[j]), (q.pos[j], q.rho[j]));
+    }
+}
+
+#[test]
+fn the_enthalpy_is_not_carried_across_the_phase_band() {
+    // T = 1000 K + 100 K per spacing along x through the band [1600, 1700] K (at x = 6-7 dx),
+    // h linear in x: a particle whose stencil (3 dx around it) lies on one side of the band
+    // carries h exactly, one whose stencil reaches into the band keeps its own; the density
+    // is carried in both. Also with a band [1695, 1705] K that no particle is in (between the
+    // particles at 1650 and 1750 K): a stencil with particles on both sides reaches across it.
+    for band in [
+        PhaseChange::new(1650.0, 100.0, 2.7e5),
+        PhaseChange::new(1700.0, 10.0, 2.7e5),
+    ] {
+        carries_on_one_side_of(&band);
+    }
+}
+
+fn carries_on_one_side_of(band: &PhaseChange) {
+    let mut p = block(12);
+    let moved = [(2.5, true), (6.5, false), (10.5, true), (4.5, false)];
+    let ids: Vec<usize> = moved
+        .iter()
+        .map(|&(x, _)| nearest(&p, Vec2::new(x * DX, 6.5 * DX)))
+        .collect();
+    for &i in &ids {
+        p.pos[i] += Vec2::new(0.07 * DX, 0.03 * DX);
+    }
+    let h_of = |x: Vec2| 5e3 * (x.x + 3.0 * x.y) / DX;
+    let rho_of = |x: Vec2| RHO * (1.0 + 10.0 * x.x);
+    p.temperature = Some(p.pos.iter().map(|x| 1000.0 + 100.0 * x.x / DX).collect());
+    p.enthalpy = Some(p.pos.iter().map(|&x| h_of(x)).collect());
+    p.rho = p.pos.iter().map(|&x| rho_of(x)).collect();
+    let s = Shifting::default();
+    let (sh, _) = shifts_with_kinds(&p, &s, &[], Some(band));
+    let (free, _) = shifts_of(&p, &s);
+    let mut q = p.clone();
+    shifting::apply(&s, &mut q, &sh);
+    for (&i, &(x, carried)) in ids.iter().zip(&moved) {
+        assert!(
+            sh[i].dr.norm() > 1e-4 * DX,
+            "the particle at {x} dx was not shifted"
+        );
+        let h = q.enthalpy.as_ref().unwrap()[i];
+        let expected = if carried {
+            h_of(q.pos[i])
+        } else {
+            p.enthalpy.as_ref().unwrap()[i]
+        };
+        assert!(
+            (h - expected).abs() < 1e-9 * expected,
+            "at {x} dx: h {h} vs {expected}"
+        );
+        assert!(
+            (q.rho[i] - rho_of(q.pos[i])).abs() < 1e-9 * RHO,
+            "rho at {x} dx"
+        );
+        // Without a phase change every stencil carries.
+        assert!((free[i].grad_h - sh[i].grad_h).norm() == 0.0 || !carried);
+        assert!(free[i].grad_h.norm() > 0.0);
     }
 }
 

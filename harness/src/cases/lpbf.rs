@@ -201,7 +201,7 @@ case_params! {
         shifting: bool = true, "-", Allowed::Any;
         /// Mach number that sets alpha_s = Ma (Sun et al. 2017): the largest melt speed over c0.
         shifting_mach: f64 = 0.04, "1", Allowed::open_closed(0.0, 1.0);
-        /// A shifted particle carries its density and enthalpy to its new position (first-order Taylor correction, as texturing-ti6al4v); it does not conserve the enthalpy sum (README, 'Shifting and the energy audit').
+        /// A shifted particle carries its density, and its enthalpy where its stencil lies on one side of the phase band, to its new position (first-order Taylor correction, as texturing-ti6al4v; README, 'Shifting and the energy audit').
         shifting_taylor: bool = true, "-", Allowed::Any;
         /// Variants to run.
         variants: Vec<LpbfVariant> = LpbfVariant::defaults(), "-", Allowed::OneOf(LpbfVariant::NAMES);
