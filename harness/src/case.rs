@@ -119,6 +119,14 @@ impl TimeSeries {
         self.rows.push((time, variant.to_string(), values));
     }
 
+    /// Appends the rows (time, values) of `variant` in their order: a leg's record of its
+    /// samples ([`crate::scenes::drive_leg`]).
+    pub fn push_rows(&mut self, variant: &str, rows: Vec<(f64, Vec<f64>)>) {
+        for (time, values) in rows {
+            self.push(time, variant, values);
+        }
+    }
+
     /// The column index of an observable.
     pub fn column(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c == name)

@@ -84,7 +84,7 @@ pub fn drive_custom(
     end_time: f64,
     output_dt: f64,
     ctx: &mut RunContext,
-    before_step: impl FnMut(&mut Simulation),
+    mut before_step: impl FnMut(&mut Simulation),
     fields: impl FnMut(&Simulation, &mut Snapshot),
     mut sample: impl FnMut(&Simulation),
 ) -> Result<(u64, Duration), CaseError> {
@@ -95,7 +95,7 @@ pub fn drive_custom(
         end_time,
         output_dt,
         ctx,
-        before_step,
+        |s, _| before_step(s),
         fields,
         |s, _| sample(s),
     )
@@ -104,15 +104,22 @@ pub fn drive_custom(
 /// The loop of [`drive_custom`] as a leg of the run ([`RunContext::begin_leg`]): `sample`
 /// keeps what it records in the leg's record, so that a checkpoint (written at the end of a
 /// step when its interval has passed) holds the whole leg and a resumed run continues it
-/// bitwise; a leg that had finished is not stepped again. The leg's cursor is the index of
-/// the next output. Returns the leg's steps and wall time (before and after a resume).
+/// bitwise; a leg that had finished is not stepped again. `before_step` is called before
+/// every step with the record too (what it observes goes there; what it prescribes must be a
+/// function of the simulation's state and time, so that a resumed run prescribes the same).
+/// The leg's cursor is the index of the next output. Returns the leg's steps and wall time
+/// (before and after a resume).
+///
+/// A step that lands on an output is checkpointed after its sample, not before: a sample
+/// may read what the step left beside the state (the surface pipeline's last evaluation,
+/// [`Simulation::surface`]), which a resumed simulation does not hold until it steps.
 pub fn drive_leg<R: Serialize>(
     sim: &mut Simulation,
     leg: &mut Leg<R>,
     end_time: f64,
     output_dt: f64,
     ctx: &mut RunContext,
-    mut before_step: impl FnMut(&mut Simulation),
+    mut before_step: impl FnMut(&mut Simulation, &mut R),
     mut fields: impl FnMut(&Simulation, &mut Snapshot),
     mut sample: impl FnMut(&Simulation, &mut R),
 ) -> Result<(u64, Duration), CaseError> {
@@ -152,19 +159,21 @@ pub fn drive_leg<R: Serialize>(
                 next
             };
             while sim.time() < target * (1.0 - 1e-12) {
-                before_step(sim);
+                before_step(sim, &mut leg.record);
                 sim.step_until(target).map_err(CaseError::sim(variant))?;
                 ctx.progress
                     .update(sim.time(), sim.counters().steps - leg.first_step);
                 io_time += snapshot(sim, ctx, false)?;
-                let wall = leg.wall_before + t0.elapsed() - io_time;
-                ctx.save_if_due(leg, sim, wall)?;
+                if sim.time() < target * (1.0 - 1e-12) {
+                    ctx.save_if_due(leg, sim, leg.wall_before + t0.elapsed() - io_time)?;
+                }
             }
             sample(sim, &mut leg.record);
             if target >= end_time {
                 break;
             }
             leg.cursor += 1;
+            ctx.save_if_due(leg, sim, leg.wall_before + t0.elapsed() - io_time)?;
         }
         io_time += snapshot(sim, ctx, true)?;
     }
@@ -172,6 +181,10 @@ pub fn drive_leg<R: Serialize>(
     ctx.end_leg(leg, sim, wall)?;
     Ok((sim.counters().steps - leg.first_step, wall))
 }
+
+/// No case-specific fields: the snapshots of [`drive_leg`] hold the standard particle fields
+/// only.
+pub fn no_fields(_: &Simulation, _: &mut Snapshot) {}
 
 /// The surface pipeline's fields for ParaView (when the scene has surface physics): the
 /// surface set (`surface`, and `surface_class` 0 inner, 1 transitional, 2 surface), the

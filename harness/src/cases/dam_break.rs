@@ -18,7 +18,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::report::{ReportSpec, Sweep};
-use crate::scenes::{drive_leg, water_in_tank};
+use crate::scenes::{drive_leg, no_fields, water_in_tank};
 use crate::shifted::{self, ShiftingRun};
 
 case_params! {
@@ -404,14 +404,13 @@ fn run_variant(
     };
     let snap_times = [1.0, 2.0, 3.0];
     let mut leg = ctx.begin_leg(variant, &mut sim, Record::default())?;
-    let no_fields = |_: &Simulation, _: &mut crate::vtk::Snapshot| {};
     let (steps, wall) = drive_leg(
         &mut sim,
         &mut leg,
         p.end_time,
         p.output_dt,
         ctx,
-        |_| {},
+        |_, _| {},
         no_fields,
         |s, rec| {
             let sp = s.particles();
@@ -439,9 +438,7 @@ fn run_variant(
         },
     )?;
     let Record { rows, snapshots } = leg.record;
-    for (t, values) in rows {
-        ts.push(t, variant, values);
-    }
+    ts.push_rows(variant, rows);
 
     let sim_curve: Vec<(f64, f64)> = ts
         .rows

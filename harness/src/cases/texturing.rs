@@ -575,9 +575,7 @@ fn run_variant(
         rows,
         ..
     } = leg.record;
-    for (t, values) in rows {
-        out.timeseries.push(t, name, values);
-    }
+    out.timeseries.push_rows(name, rows);
     frames.push(Frame::of(&sim));
     let sp = sim.particles();
     let max_t = sp
