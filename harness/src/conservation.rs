@@ -38,6 +38,7 @@
 //! ([`travel_rows`]) to the rows of the case they wrap.
 
 use meltsph::{Kind, Particles, Simulation, Vec2, observe};
+use serde::{Deserialize, Serialize};
 
 use crate::case::TimeSeries;
 use crate::metrics::MetricRow;
@@ -166,8 +167,9 @@ pub struct Scales {
     pub length: f64,
 }
 
-/// The books of one run: the initial sums and the largest drifts sampled so far.
-#[derive(Clone, Debug, PartialEq)]
+/// The books of one run: the initial sums and the largest drifts sampled so far (a leg's
+/// record holds them, for a checkpoint).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Books {
     mass0: f64,
     centroid0: Vec2,

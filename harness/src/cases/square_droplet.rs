@@ -22,7 +22,7 @@ use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
-use crate::scenes::{DeltaChoice, drive_with_fields, surface_fields};
+use crate::scenes::{DeltaChoice, drive_leg, surface_fields};
 use crate::shifted::{self, ShiftingRun};
 
 /// The initial shape of the droplet.
@@ -371,6 +371,14 @@ pub fn scene(p: &SquareDropletParams, scheme: CurvatureScheme) -> (Particles, Ph
     (particles, physics)
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values) and the books.
+#[derive(Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    books: Books,
+}
+
 fn run_scheme(
     p: &SquareDropletParams,
     scheme: CurvatureScheme,
@@ -385,18 +393,24 @@ fn run_scheme(
         run.switch_on(&mut physics, p.shifting_mach, p.shifting_barrier);
     }
     let v0 = observe::fluid_volume(&particles);
-    let mut books = Books::open(&particles);
+    let books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
-    let (steps, wall) = drive_with_fields(
+    let record = Record {
+        rows: Vec::new(),
+        books,
+    };
+    let mut leg = ctx.begin_leg(variant, &mut sim, record)?;
+    let (steps, wall) = drive_leg(
         &mut sim,
-        variant,
+        &mut leg,
         p.end_time,
         p.output_dt,
         ctx,
+        |_, _| {},
         surface_fields,
-        |s| {
+        |s, rec| {
             let sp = s.particles();
-            books.sample(sp);
+            rec.books.sample(sp);
             let (ixx, iyy, _) = observe::second_moments(sp);
             let n = sp.count(Kind::Fluid) as f64;
             let mean_p = (0..sp.len())
@@ -405,9 +419,8 @@ fn run_scheme(
                 .sum::<f64>()
                 / n;
             let [px, py, l, m] = conservation::droplet_columns(sp);
-            ts.push(
+            rec.rows.push((
                 s.time(),
-                variant,
                 vec![
                     observe::kinetic_energy(sp),
                     observe::max_density_error(sp, p.rho0),
@@ -419,9 +432,11 @@ fn run_scheme(
                     l,
                     m,
                 ],
-            );
+            ));
         },
     )?;
+    let Record { rows, mut books } = leg.record;
+    ts.push_rows(variant, rows);
     let sp = sim.particles().clone();
     let fluid: Vec<usize> = (0..sp.len())
         .filter(|&i| sp.kind[i] == Kind::Fluid)
