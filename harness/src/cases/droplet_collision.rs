@@ -20,7 +20,7 @@
 use meltsph::physics::{DensityDiffusion, Viscosity, Xsph};
 use meltsph::surface::{CurvatureScheme, SurfaceClass, SurfacePhysics};
 use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, Vec2, observe};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
@@ -30,7 +30,7 @@ use crate::consistency::{self, Checked};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
-use crate::scenes::{DeltaChoice, drive_custom, surface_fields};
+use crate::scenes::{DeltaChoice, drive_leg, surface_fields};
 use crate::shifted::{self, ShiftingRun};
 
 case_params! {
@@ -216,7 +216,7 @@ fn deformation(sp: &Particles) -> (f64, f64) {
 }
 
 /// The largest relative density error of the fluid seen in a run, and the time it was seen.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct DensityPeak {
     /// max |rho - rho0| / rho0.
     pub error: f64,
@@ -243,6 +243,16 @@ struct Outcome {
     state: Particles,
     oscillation: Option<MeasuredOscillation>,
     theory: Option<CapillaryMode>,
+}
+
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values), the books, and the largest density error of the run (read before every step
+/// and at the end).
+#[derive(Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    books: Books,
+    density_peak: DensityPeak,
 }
 
 /// The case's run: every scheme of `schemes`, then the shifting variants.
@@ -459,29 +469,31 @@ fn run_scheme(
         run.switch_on(&mut physics, p.shifting_mach, p.shifting_barrier);
     }
     let v0 = observe::fluid_volume(&particles);
-    let mut books = Books::open(&particles);
+    let books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let mass = observe::fluid_mass(sim.particles());
-    // The largest density error of the run and when it occurs, read before every step and at
-    // the end.
-    let mut density_peak = DensityPeak::default();
-    let (steps, wall) = drive_custom(
+    let record = Record {
+        rows: Vec::new(),
+        books,
+        density_peak: DensityPeak::default(),
+    };
+    let mut leg = ctx.begin_leg(variant, &mut sim, record)?;
+    let (steps, wall) = drive_leg(
         &mut sim,
-        variant,
+        &mut leg,
         p.end_time,
         p.output_dt,
         ctx,
-        |s| density_peak.observe(s, p.rho0),
+        |s, rec| rec.density_peak.observe(s, p.rho0),
         surface_fields,
-        |s| {
+        |s, rec| {
             let sp = s.particles();
-            books.sample(sp);
+            rec.books.sample(sp);
             let (ixx, iyy, ixy) = observe::second_moments(sp);
             let (signed, anisotropy) = deformation(sp);
             let [px, py, l, mass] = conservation::droplet_columns(sp);
-            ts.push(
+            rec.rows.push((
                 s.time(),
-                variant,
                 vec![
                     observe::kinetic_energy(sp),
                     observe::max_density_error(sp, p.rho0),
@@ -495,9 +507,15 @@ fn run_scheme(
                     l,
                     mass,
                 ],
-            );
+            ));
         },
     )?;
+    let Record {
+        rows,
+        mut books,
+        mut density_peak,
+    } = leg.record;
+    ts.push_rows(variant, rows);
     density_peak.observe(&sim, p.rho0);
     // Equilibrium: the first output time after which the anisotropy stays below the threshold
     // (NaN when it is above it at the end: not reached).
