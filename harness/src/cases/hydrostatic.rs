@@ -6,6 +6,7 @@
 
 use meltsph::physics::{ArtificialViscosity, DensityDiffusion, TensileCorrection, Viscosity};
 use meltsph::{KernelKind, Kind, Physics, Simulation, Vec2, observe};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
@@ -15,7 +16,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::report::ReportSpec;
-use crate::scenes::{drive, water_in_tank};
+use crate::scenes::{drive_leg, no_fields, water_in_tank};
 
 case_params! {
     /// Parameters of the hydrostatic column.
@@ -199,6 +200,17 @@ fn run(p: &HydrostaticParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseEr
     Ok(out)
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values), and the sums by particle id of the pressure and the height over the samples of
+/// the second half of the run, with their count.
+#[derive(Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    mean_p: Vec<f64>,
+    mean_y: Vec<f64>,
+    samples: usize,
+}
+
 fn run_variant(
     p: &HydrostaticParams,
     kernel: KernelKind,
@@ -281,31 +293,53 @@ fn run_variant(
     // Per-particle means (by id) of pressure and height over the second half of the run: the
     // hydrostatic state is the mean, the acoustic and sloshing oscillations set off by the
     // start average out.
-    let mut mean_p = vec![0.0; n];
-    let mut mean_y = vec![0.0; n];
-    let mut samples = 0usize;
-    let (steps, wall) = drive(&mut sim, variant, p.end_time, p.output_dt, ctx, |s| {
-        let sp = s.particles();
-        ts.push(
-            s.time(),
-            variant,
-            vec![
-                observe::kinetic_energy(sp),
-                observe::max_density_error(sp, p.rho0),
-                max_displacement(s),
-                mean_displacement(s),
-                instantaneous_error(s),
-                observe::max_speed(sp),
-            ],
-        );
-        if s.time() >= 0.5 * p.end_time {
-            for i in 0..sp.len() {
-                mean_p[sp.id[i] as usize] += sp.pressure[i];
-                mean_y[sp.id[i] as usize] += sp.pos[i].y;
+    let record = Record {
+        rows: Vec::new(),
+        mean_p: vec![0.0; n],
+        mean_y: vec![0.0; n],
+        samples: 0,
+    };
+    let mut leg = ctx.begin_leg(variant, &mut sim, record)?;
+    let driven = drive_leg(
+        &mut sim,
+        &mut leg,
+        p.end_time,
+        p.output_dt,
+        ctx,
+        |_, _| {},
+        no_fields,
+        |s, rec| {
+            let sp = s.particles();
+            rec.rows.push((
+                s.time(),
+                vec![
+                    observe::kinetic_energy(sp),
+                    observe::max_density_error(sp, p.rho0),
+                    max_displacement(s),
+                    mean_displacement(s),
+                    instantaneous_error(s),
+                    observe::max_speed(sp),
+                ],
+            ));
+            if s.time() >= 0.5 * p.end_time {
+                for i in 0..sp.len() {
+                    rec.mean_p[sp.id[i] as usize] += sp.pressure[i];
+                    rec.mean_y[sp.id[i] as usize] += sp.pos[i].y;
+                }
+                rec.samples += 1;
             }
-            samples += 1;
-        }
-    })?;
+        },
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
+    let Record {
+        rows,
+        mean_p,
+        mean_y,
+        samples,
+    } = leg.record;
+    ts.push_rows(variant, rows);
+    let (steps, wall) = driven?;
     let sp = sim.particles().clone();
     let kinds_by_id = {
         let mut k = vec![Kind::Wall; n];
