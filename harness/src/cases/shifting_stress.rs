@@ -8,6 +8,7 @@
 
 use meltsph::surface::CurvatureScheme;
 use meltsph::{KernelKind, Kind, Particles, Simulation, observe};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
@@ -17,7 +18,7 @@ use crate::conservation::{Books, Scales};
 use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
-use crate::scenes::drive;
+use crate::scenes::{drive_leg, no_fields};
 use crate::shifted::{self, ShiftingRun};
 
 case_params! {
@@ -175,6 +176,15 @@ fn p_laplace(p: &ShiftingStressParams) -> f64 {
     d.sigma / square_droplet::equivalent_radius(&d)
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values), the books and the largest density error sampled.
+#[derive(Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    books: Books,
+    peak: f64,
+}
+
 fn run_variant(
     p: &ShiftingStressParams,
     variant: &str,
@@ -188,20 +198,42 @@ fn run_variant(
         run.switch_on(&mut physics, p.shifting_mach, false);
     }
     let v0 = observe::fluid_volume(&particles);
-    let mut books = Books::open(&particles);
+    let books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
-    let mut peak = 0.0f64;
-    let (steps, wall) = drive(&mut sim, variant, p.end_time, p.output_dt, ctx, |s| {
-        let sp = s.particles();
-        books.sample(sp);
-        let e = observe::max_density_error(sp, d.rho0);
-        peak = peak.max(e);
-        ts.push(
-            s.time(),
-            variant,
-            vec![observe::disorder(sp, p.dx), observe::kinetic_energy(sp), e],
-        );
-    })?;
+    let record = Record {
+        rows: Vec::new(),
+        books,
+        peak: 0.0,
+    };
+    let mut leg = ctx.begin_leg(variant, &mut sim, record)?;
+    let driven = drive_leg(
+        &mut sim,
+        &mut leg,
+        p.end_time,
+        p.output_dt,
+        ctx,
+        |_, _| {},
+        no_fields,
+        |s, rec| {
+            let sp = s.particles();
+            rec.books.sample(sp);
+            let e = observe::max_density_error(sp, d.rho0);
+            rec.peak = rec.peak.max(e);
+            rec.rows.push((
+                s.time(),
+                vec![observe::disorder(sp, p.dx), observe::kinetic_energy(sp), e],
+            ));
+        },
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
+    let Record {
+        rows,
+        mut books,
+        peak,
+    } = leg.record;
+    ts.push_rows(variant, rows);
+    let (steps, wall) = driven?;
     let sp = sim.particles().clone();
     let history = ts.series(variant, "disorder_1");
     let fluid: Vec<usize> = (0..sp.len())
