@@ -11,6 +11,7 @@
 
 use meltsph::surface::CurvatureScheme;
 use meltsph::{KernelKind, Kind, Particles, Simulation, Vec2, observe};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
@@ -22,7 +23,7 @@ use crate::metrics::MetricRow;
 use crate::params::{Allowed, Bound};
 use crate::plot::{Legend, LineChart, Mark, Series};
 use crate::report::{Family, ReportSpec};
-use crate::scenes::{DeltaChoice, drive_custom, surface_fields};
+use crate::scenes::{DeltaChoice, drive_leg, surface_fields};
 
 case_params! {
     /// Parameters of the resting droplet (the liquid and numerics of `droplet-collision`).
@@ -191,6 +192,18 @@ fn run(p: &DropletDriftParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseE
     Ok(out)
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values), the books, the largest density error of the run (read before every step and at
+/// the end), and the largest momentum |P| and centroid drift (in dx) sampled.
+#[derive(Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    books: Books,
+    density_peak: DensityPeak,
+    momentum_max: f64,
+    drift_max: f64,
+}
+
 fn run_scheme(
     p: &DropletDriftParams,
     scheme: CurvatureScheme,
@@ -205,7 +218,7 @@ fn run_scheme(
     }
     let mut physics = droplet_fluid_of!(p).physics(p.dx, scheme);
     physics.gravity = Vec2::new(p.planted_acceleration, 0.0);
-    let mut books = Books::open(&particles);
+    let books = Books::open(&particles);
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
     let mass = observe::fluid_mass(sim.particles());
     let centroid0 = observe::centroid(sim.particles());
@@ -225,27 +238,31 @@ fn run_scheme(
     };
     // The capillary velocity scale sqrt(sigma / (rho0 R)).
     let u_cap = (p.sigma / (p.rho0 * p.radius)).sqrt();
-    let (mut momentum_max, mut drift_max) = (0.0f64, 0.0f64);
-    // The largest density error of the run, read before every step and at the end.
-    let mut density_peak = DensityPeak::default();
-    let (steps, wall) = drive_custom(
+    let record = Record {
+        rows: Vec::new(),
+        books,
+        density_peak: DensityPeak::default(),
+        momentum_max: 0.0,
+        drift_max: 0.0,
+    };
+    let mut leg = ctx.begin_leg(variant, &mut sim, record)?;
+    let driven = drive_leg(
         &mut sim,
-        variant,
+        &mut leg,
         p.end_time,
         p.output_dt,
         ctx,
-        |s| density_peak.observe(s, p.rho0),
+        |s, rec| rec.density_peak.observe(s, p.rho0),
         surface_fields,
-        |s| {
+        |s, rec| {
             let sp = s.particles();
-            books.sample(sp);
+            rec.books.sample(sp);
             let m = observe::momentum(sp);
             let drift = (observe::centroid(sp) - centroid0).norm() / p.dx;
-            momentum_max = momentum_max.max(m.norm());
-            drift_max = drift_max.max(drift);
-            ts.push(
+            rec.momentum_max = rec.momentum_max.max(m.norm());
+            rec.drift_max = rec.drift_max.max(drift);
+            rec.rows.push((
                 s.time(),
-                variant,
                 vec![
                     m.x,
                     m.y,
@@ -255,9 +272,20 @@ fn run_scheme(
                     observe::kinetic_energy(sp),
                     observe::max_density_error(sp, p.rho0),
                 ],
-            );
+            ));
         },
-    )?;
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
+    let Record {
+        rows,
+        mut books,
+        mut density_peak,
+        momentum_max,
+        drift_max,
+    } = leg.record;
+    ts.push_rows(variant, rows);
+    let (steps, wall) = driven?;
     density_peak.observe(&sim, p.rho0);
     let sp = sim.particles();
     let mut metrics = vec![
