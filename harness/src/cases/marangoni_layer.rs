@@ -17,7 +17,7 @@
 //! The profile is measured in a window of width `window` around x = L/2, binned by height
 //! and averaged over the last `average_fraction` of the run.
 
-use crate::scenes::{drive_custom, surface_fields};
+use crate::scenes::{drive_leg, surface_fields};
 use meltsph::geometry::{lattice_block, tank_walls};
 use meltsph::physics::{DensityDiffusion, Viscosity};
 use meltsph::surface::marangoni::{force_normal, marangoni_force};
@@ -26,6 +26,7 @@ use meltsph::surface::{
     SurfaceState,
 };
 use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, Vec2, observe};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
@@ -356,6 +357,27 @@ fn run(p: &MarangoniLayerParams, ctx: &mut RunContext) -> Result<CaseOutput, Cas
     Ok(out)
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values); over the averaging window, by bins of height dx from the floor, the sums of y and
+/// u_x and the counts, the detected surface particles' sums of u_x and y and their count, the
+/// Marangoni force of the window integrated over its volume (x component, per unit depth) and
+/// the surface slopes' sum and count; and the largest density error of the run (read before
+/// every step and at the end).
+#[derive(Default, Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    bin_y: Vec<f64>,
+    bin_u: Vec<f64>,
+    bin_n: Vec<usize>,
+    surf_u: f64,
+    surf_y: f64,
+    surf_n: usize,
+    stress_sum: f64,
+    slope_sum: f64,
+    slope_n: usize,
+    density_peak: DensityPeak,
+}
+
 fn run_variant(
     p: &MarangoniLayerParams,
     scheme: GradientScheme,
@@ -446,34 +468,24 @@ fn run_variant(
         (n * sxy - sx * sy) / (n * sxx - sx * sx)
     };
 
-    // Bins of height dx from the floor; sums of y and u_x and counts over the averaging window.
+    // Bins of height dx from the floor over the averaging window (see [`Record`]).
     let nbins = (p.wall_height * d / dx).ceil() as usize + 2;
-    let mut bin_y = vec![0.0; nbins];
-    let mut bin_u = vec![0.0; nbins];
-    let mut bin_n = vec![0usize; nbins];
-    // The detected surface particles of the window: sums of u_x and y, count.
-    let (mut surf_u, mut surf_y, mut surf_n) = (0.0, 0.0, 0usize);
-    // The Marangoni force of the window integrated over its volume (x component, per unit depth).
-    let mut stress_sum = 0.0;
-    let mut slope_sum = 0.0;
-    let mut slope_n = 0usize;
     let t_avg = p.end_time * (1.0 - p.average_fraction);
 
-    let mut sample = |s: &Simulation, ts: &mut TimeSeries, meas: &mut SurfaceState| {
+    let sample = |s: &Simulation, rec: &mut Record, meas: &mut SurfaceState| {
         detect(s, meas);
         let sp = s.particles();
         let c = meas.class.as_slice();
         let sl = slope_of(sp, c);
-        ts.push(
+        rec.rows.push((
             s.time(),
-            variant,
             vec![
                 mid_surface_speed(sp, c),
                 observe::kinetic_energy(sp),
                 observe::max_density_error(sp, p.rho0),
                 sl,
             ],
-        );
+        ));
         if s.time() >= t_avg * (1.0 - 1e-12) {
             for i in 0..sp.len() {
                 let x = sp.pos[i];
@@ -481,17 +493,17 @@ fn run_variant(
                     continue;
                 }
                 let b = ((x.y / dx).floor() as usize).min(nbins - 1);
-                bin_y[b] += x.y;
-                bin_u[b] += sp.vel[i].x;
-                bin_n[b] += 1;
+                rec.bin_y[b] += x.y;
+                rec.bin_u[b] += sp.vel[i].x;
+                rec.bin_n[b] += 1;
                 if c[i] == SurfaceClass::Surface {
-                    surf_u += sp.vel[i].x;
-                    surf_y += x.y;
-                    surf_n += 1;
+                    rec.surf_u += sp.vel[i].x;
+                    rec.surf_y += x.y;
+                    rec.surf_n += 1;
                 }
             }
-            slope_sum += sl;
-            slope_n += 1;
+            rec.slope_sum += sl;
+            rec.slope_n += 1;
             if let Some(st) = s.surface().filter(|st| st.grad_t.len() == sp.len()) {
                 for i in 0..sp.len() {
                     let x = sp.pos[i];
@@ -504,7 +516,7 @@ fn run_variant(
                         force_normal(None, st.normal[i]),
                         st.moments[i].delta(),
                     );
-                    stress_sum += f.x * sp.mass[i] / sp.rho[i];
+                    rec.stress_sum += f.x * sp.mass[i] / sp.rho[i];
                 }
             }
         }
@@ -512,21 +524,47 @@ fn run_variant(
     // The imposed linear temperature, from the current positions, before every step; the
     // largest density error of the run, read before every step and at the end.
     let (t0, gradient) = (p.t0, p.temperature_gradient);
-    let mut density_peak = DensityPeak::default();
-    let (steps, wall) = drive_custom(
+    let record = Record {
+        bin_y: vec![0.0; nbins],
+        bin_u: vec![0.0; nbins],
+        bin_n: vec![0; nbins],
+        ..Record::default()
+    };
+    let mut leg = ctx.begin_leg(variant, &mut sim, record)?;
+    let driven = drive_leg(
         &mut sim,
-        variant,
+        &mut leg,
         p.end_time,
         p.output_dt,
         ctx,
-        |s| {
-            density_peak.observe(s, p.rho0);
+        |s, rec| {
+            rec.density_peak.observe(s, p.rho0);
             imposed_temperature(s.particles_mut(), t0, gradient);
         },
         surface_fields,
-        |s| sample(s, ts, &mut meas),
-    )?;
+        |s, rec| sample(s, rec, &mut meas),
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
+    let Record {
+        rows,
+        bin_y,
+        bin_u,
+        bin_n,
+        surf_u,
+        surf_y,
+        surf_n,
+        stress_sum,
+        slope_sum,
+        slope_n,
+        mut density_peak,
+    } = leg.record;
+    ts.push_rows(variant, rows);
+    let (steps, wall) = driven?;
     density_peak.observe(&sim, p.rho0);
+    // The surface detected at the end (that of the last sample, which a resumed run whose
+    // leg had finished did not take).
+    detect(&sim, &mut meas);
     // The free surface at the end: (x, y) of the detected surface particles, by x.
     let mut surface: Vec<(f64, f64)> = {
         let sp = sim.particles();
