@@ -34,7 +34,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, Series};
 use crate::report::{ReportSpec, Sweep};
-use crate::scenes::drive_with_fields;
+use crate::scenes::drive_leg;
 use crate::slab::{self, HeldWalls, SlabLayout};
 
 /// How heat enters the top.
@@ -211,6 +211,17 @@ fn run(p: &ConductionFluxParams, ctx: &mut RunContext) -> Result<CaseOutput, Cas
     Ok(out)
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values), the surface temperature (time, SPH, exact), the largest surface error of the
+/// second half of the run, and the column's profiles at the sample times (time, profile).
+#[derive(Default, Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    surface_hist: Vec<(f64, f64, f64)>,
+    max_surface_error: f64,
+    profiles: Vec<(f64, Vec<(f64, f64)>)>,
+}
+
 fn run_top(
     p: &ConductionFluxParams,
     top: TopCondition,
@@ -310,18 +321,16 @@ fn run_top(
 
     let tol = 1e-6 * p.output_dt;
     let sample_times = [p.end_time / 9.0, 4.0 * p.end_time / 9.0, p.end_time];
-    let mut profiles: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
-    let mut surface_hist: Vec<(f64, f64, f64)> = Vec::new();
-    let mut max_surface_error = 0.0f64;
-    let ts = &mut out.timeseries;
-    let (steps, wall) = drive_with_fields(
+    let mut leg = ctx.begin_leg(variant, &mut sim, Record::default())?;
+    let driven = drive_leg(
         &mut sim,
-        variant,
+        &mut leg,
         p.end_time,
         p.output_dt,
         ctx,
+        |_, _| {},
         slab::thermal_fields,
-        |s| {
+        |s, rec| {
             let t = s.time();
             let col = slab::column(s.particles(), x_axis, dx);
             let (ts_v, ts_e, es) = rise_error(&col, surface_point, t);
@@ -330,21 +339,31 @@ fn run_top(
                 .as_ref()
                 .map_or(0.0, |ph| slab::melt_depth(s.particles(), ph));
             let eb = s.energy_balance().map_or(f64::NAN, |b| b.error());
-            ts.push(t, variant, vec![ts_v, ts_e, td_v, td_e, melt, eb]);
-            surface_hist.push((t, ts_v, ts_e));
+            rec.rows.push((t, vec![ts_v, ts_e, td_v, td_e, melt, eb]));
+            rec.surface_hist.push((t, ts_v, ts_e));
             // The largest surface error over the second half of the run (the first samples'
             // rise is a few dx of diffusion: not a resolved solution).
             if t >= 0.5 * p.end_time - tol {
-                max_surface_error = max_surface_error.max(es);
+                rec.max_surface_error = rec.max_surface_error.max(es);
             }
             if sample_times
                 .iter()
                 .any(|&ti| (t - (ti / p.output_dt).round() * p.output_dt).abs() <= tol)
             {
-                profiles.push((t, col));
+                rec.profiles.push((t, col));
             }
         },
-    )?;
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
+    let Record {
+        rows,
+        surface_hist,
+        max_surface_error,
+        profiles,
+    } = leg.record;
+    out.timeseries.push_rows(variant, rows);
+    let (steps, wall) = driven?;
 
     let sp = sim.particles();
     let t_end = sim.time();

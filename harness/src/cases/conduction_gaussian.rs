@@ -21,6 +21,7 @@ use meltsph::geometry::lattice_block;
 use meltsph::integrate::DtLimit;
 use meltsph::physics::Conduction;
 use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, Vec2, observe};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::case::{CaseDef, CaseError, CaseOutput, Profile, RunContext, RunStats, TimeSeries};
@@ -29,7 +30,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::report::ReportSpec;
-use crate::scenes::drive;
+use crate::scenes::{drive_leg, no_fields};
 
 case_params! {
     /// Parameters of the conducting block (a metal: k, rho and c_p of the order of a titanium alloy at high temperature).
@@ -164,6 +165,16 @@ fn axis_profile(sp: &Particles, dx: f64) -> Vec<(f64, f64)> {
     out
 }
 
+/// What the run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values), the peak rise (time, K) and the axis profiles at the start, the intermediate
+/// time and the end (time, profile).
+#[derive(Default, Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    peak: Vec<(f64, f64)>,
+    profiles: Vec<(f64, Vec<(f64, f64)>)>,
+}
+
 fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseError> {
     let variant = p.kernel.name();
     let dx = p.s0 / p.s0_over_dx;
@@ -250,33 +261,49 @@ fn run(p: &ConductionGaussianParams, ctx: &mut RunContext) -> Result<CaseOutput,
     };
     let t_mid = ((t_mid_target / p.output_dt).round() * p.output_dt)
         .clamp(p.output_dt.min(p.end_time), p.end_time);
-    let mut profiles: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
-    let mut peak: Vec<(f64, f64)> = Vec::new();
     let tol = 1e-6 * p.output_dt;
-    let (steps, wall) = drive(&mut sim, variant, p.end_time, p.output_dt, ctx, |s| {
-        let sp = s.particles();
-        let t = s.time();
-        let c = centre(sp);
-        let rise = sp.temperature.as_ref().expect("temperature")[c] - p.t_inf;
-        let rise_a = a.t(sp.pos[c], t) - p.t_inf;
-        let e = meltsph::thermal::thermal_energy(sp, p.heat_capacity, p.t_inf);
-        ts.push(
-            t,
-            variant,
-            vec![
-                rise,
-                rise_a,
-                l2_error(sp, &a, t),
-                e,
-                (e - e0) / e0,
-                observe::max_speed(sp),
-            ],
-        );
-        peak.push((t, rise));
-        if t <= tol || (t - t_mid).abs() <= tol || (t - p.end_time).abs() <= tol {
-            profiles.push((t, axis_profile(sp, dx)));
-        }
-    })?;
+    let mut leg = ctx.begin_leg(variant, &mut sim, Record::default())?;
+    let driven = drive_leg(
+        &mut sim,
+        &mut leg,
+        p.end_time,
+        p.output_dt,
+        ctx,
+        |_, _| {},
+        no_fields,
+        |s, rec| {
+            let sp = s.particles();
+            let t = s.time();
+            let c = centre(sp);
+            let rise = sp.temperature.as_ref().expect("temperature")[c] - p.t_inf;
+            let rise_a = a.t(sp.pos[c], t) - p.t_inf;
+            let e = meltsph::thermal::thermal_energy(sp, p.heat_capacity, p.t_inf);
+            rec.rows.push((
+                t,
+                vec![
+                    rise,
+                    rise_a,
+                    l2_error(sp, &a, t),
+                    e,
+                    (e - e0) / e0,
+                    observe::max_speed(sp),
+                ],
+            ));
+            rec.peak.push((t, rise));
+            if t <= tol || (t - t_mid).abs() <= tol || (t - p.end_time).abs() <= tol {
+                rec.profiles.push((t, axis_profile(sp, dx)));
+            }
+        },
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
+    let Record {
+        rows,
+        peak,
+        profiles,
+    } = leg.record;
+    ts.push_rows(variant, rows);
+    let (steps, wall) = driven?;
 
     let sp = sim.particles().clone();
     let t_end = sim.time();
