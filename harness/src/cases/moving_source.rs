@@ -24,6 +24,7 @@
 use meltsph::laser::{AbsorptionGrid, Beam, Laser};
 use meltsph::physics::Conduction;
 use meltsph::{Particles, Physics, Simulation};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::analytic::{GaussianFlux, HalfSpace};
@@ -33,7 +34,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::report::{ReportSpec, Sweep};
-use crate::scenes::drive_with_fields;
+use crate::scenes::drive_leg;
 use crate::slab::{self, SlabLayout};
 
 case_params! {
@@ -265,6 +266,14 @@ fn run(p: &MovingSourceParams, ctx: &mut RunContext) -> Result<CaseOutput, CaseE
     Ok(out)
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values) and the surface peak's history (time, K).
+#[derive(Default, Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    history: Vec<(f64, f64)>,
+}
+
 fn run_variant(
     p: &MovingSourceParams,
     pe: f64,
@@ -313,26 +322,31 @@ fn run_variant(
     let surface = 0.5 * dx;
     let (peak_steady, xi_peak) = exact.steady_peak(surface);
     let centre = |t: f64| sc.x0 + sc.speed * t;
-    let mut history: Vec<(f64, f64)> = Vec::new();
-    let ts = &mut out.timeseries;
-    let (steps, wall) = drive_with_fields(
+    let mut leg = ctx.begin_leg(variant, &mut sim, Record::default())?;
+    let driven = drive_leg(
         &mut sim,
-        variant,
+        &mut leg,
         sc.end_time,
         sc.end_time / p.samples,
         ctx,
+        |_, _| {},
         slab::thermal_fields,
-        |s| {
+        |s, rec| {
             let t = s.time();
             let peak = slab::top_row(s.particles(), dx)
                 .iter()
                 .map(|&(_, v)| v)
                 .fold(f64::NEG_INFINITY, f64::max);
             let eb = s.energy_balance().map_or(f64::NAN, |b| b.error());
-            ts.push(t, variant, vec![peak, peak_steady, centre(t), eb]);
-            history.push((t, peak));
+            rec.rows.push((t, vec![peak, peak_steady, centre(t), eb]));
+            rec.history.push((t, peak));
         },
-    )?;
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
+    let Record { rows, history } = leg.record;
+    out.timeseries.push_rows(variant, rows);
+    let (steps, wall) = driven?;
 
     let sp = sim.particles();
     let t_end = sim.time();

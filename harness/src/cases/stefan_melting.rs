@@ -28,6 +28,7 @@ use meltsph::Simulation;
 use meltsph::phase::PhaseChange;
 use meltsph::physics::{Conduction, Property};
 use meltsph::property::Piece;
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::analytic::{stefan_lambda, stefan_temperature};
@@ -37,7 +38,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, Series};
 use crate::report::{ReportSpec, Sweep};
-use crate::scenes::drive_with_fields;
+use crate::scenes::drive_leg;
 use crate::slab::{self, HeldWalls, SlabLayout};
 
 case_params! {
@@ -310,6 +311,18 @@ fn lag_chart(
     Ok(name)
 }
 
+/// What a run records as it samples (a checkpoint holds it): the time series' rows (time,
+/// values), the front (time, depth), the largest relative front error over the samples with
+/// the exact front at least 10 dx deep, and the column's profiles at a quarter of the run and
+/// at its end (time, profile).
+#[derive(Default, Serialize, Deserialize)]
+struct Record {
+    rows: Vec<(f64, Vec<f64>)>,
+    front: Vec<(f64, f64)>,
+    max_error: f64,
+    profiles: Vec<(f64, Vec<(f64, f64)>)>,
+}
+
 fn run_variant(
     p: &StefanMeltingParams,
     v: &Variant,
@@ -337,37 +350,46 @@ fn run_variant(
     let mut sim = Simulation::new(particles, physics).map_err(CaseError::sim(variant))?;
 
     let x = 0.5 * dx;
-    let mut front: Vec<(f64, f64)> = Vec::new();
-    let mut max_error = 0.0f64;
-    let mut profiles: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
     let tol = 1e-6 * output_dt;
-    let ts = &mut out.timeseries;
-    let (steps, wall) = drive_with_fields(
+    let mut leg = ctx.begin_leg(variant, &mut sim, Record::default())?;
+    let driven = drive_leg(
         &mut sim,
-        variant,
+        &mut leg,
         end_time,
         output_dt,
         ctx,
+        |_, _| {},
         slab::thermal_fields,
-        |s| {
+        |s, rec| {
             let t = s.time();
             let sp = s.particles();
             let f = slab::liquid_depth(sp, &phase, x, dx);
             let fe = front_exact(t);
             let eb = s.energy_balance().map_or(f64::NAN, |b| b.error());
-            ts.push(t, variant, vec![f, fe, slab::melt_depth(sp, &phase), eb]);
-            front.push((t, f));
+            rec.rows
+                .push((t, vec![f, fe, slab::melt_depth(sp, &phase), eb]));
+            rec.front.push((t, f));
             if fe >= 10.0 * dx {
-                max_error = max_error.max((f - fe).abs() / fe);
+                rec.max_error = rec.max_error.max((f - fe).abs() / fe);
             }
             if [0.25, 1.0]
                 .iter()
                 .any(|&k| (t - (k * p.samples).round() * output_dt).abs() <= tol)
             {
-                profiles.push((t, slab::column(sp, x, dx)));
+                rec.profiles.push((t, slab::column(sp, x, dx)));
             }
         },
-    )?;
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
+    let Record {
+        rows,
+        front,
+        max_error,
+        profiles,
+    } = leg.record;
+    out.timeseries.push_rows(variant, rows);
+    let (steps, wall) = driven?;
 
     // lambda by least squares of s = 2 lambda sqrt(alpha t) over the samples with the exact
     // front at least 10 dx deep.
