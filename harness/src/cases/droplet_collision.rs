@@ -478,7 +478,7 @@ fn run_scheme(
         density_peak: DensityPeak::default(),
     };
     let mut leg = ctx.begin_leg(variant, &mut sim, record)?;
-    let (steps, wall) = drive_leg(
+    let driven = drive_leg(
         &mut sim,
         &mut leg,
         p.end_time,
@@ -509,13 +509,16 @@ fn run_scheme(
                 ],
             ));
         },
-    )?;
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
     let Record {
         rows,
         mut books,
         mut density_peak,
     } = leg.record;
     ts.push_rows(variant, rows);
+    let (steps, wall) = driven?;
     density_peak.observe(&sim, p.rho0);
     // Equilibrium: the first output time after which the anisotropy stays below the threshold
     // (NaN when it is above it at the end: not reached).

@@ -400,7 +400,7 @@ fn run_scheme(
         books,
     };
     let mut leg = ctx.begin_leg(variant, &mut sim, record)?;
-    let (steps, wall) = drive_leg(
+    let driven = drive_leg(
         &mut sim,
         &mut leg,
         p.end_time,
@@ -434,9 +434,12 @@ fn run_scheme(
                 ],
             ));
         },
-    )?;
+    );
+    // The rows go to the time series also when the simulation stopped, as they did when
+    // they were pushed as sampled.
     let Record { rows, mut books } = leg.record;
     ts.push_rows(variant, rows);
+    let (steps, wall) = driven?;
     let sp = sim.particles().clone();
     let fluid: Vec<usize> = (0..sp.len())
         .filter(|&i| sp.kind[i] == Kind::Fluid)
