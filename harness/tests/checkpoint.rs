@@ -1,7 +1,9 @@
 //! Checkpoint and resume through the command line: a run killed (SIGKILL, no clean-up) while
 //! it writes checkpoints, resumed, writes metrics, time series, ParaView snapshots and plots
-//! bitwise those of a run that never stopped; a truncated, corrupt or other-version
-//! checkpoint, or none, is refused with exit status 2 and nothing written.
+//! bitwise those of a run that never stopped (dam-break, and square-droplet, whose samples
+//! read the surface pipeline's last evaluation); a truncated, corrupt or other-version
+//! checkpoint, or none, is refused with exit status 2 and nothing written; the cases whose
+//! loops are legs do not print the note of a case that writes no checkpoints.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -36,8 +38,32 @@ fn harness(args: &[&str]) -> (i32, String) {
     )
 }
 
+/// A short square droplet (every scheme and shifting variant, 40 outputs each): its samples
+/// and snapshots read the surface pipeline's last evaluation, which a resumed simulation
+/// holds only once it has stepped.
+const SQUARE: &[&str] = &[
+    "run",
+    "square-droplet",
+    "--profile",
+    "quick",
+    "--set",
+    "end_time=0.04",
+    "--vtk-every",
+    "40",
+    "-q",
+    "--threads",
+    "2",
+];
+
+/// The note of a case whose loops are not legs (harness::run).
+const NO_CHECKPOINTS: &str = "writes no checkpoints";
+
 fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut a = RUN.to_vec();
+    case_args(RUN, out, extra)
+}
+
+fn case_args<'a>(run: &[&'a str], out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = run.to_vec();
     a.extend_from_slice(&["--out", out]);
     a.extend_from_slice(extra);
     a
@@ -74,74 +100,156 @@ fn comparable(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
         .collect()
 }
 
-/// Starts the run with checkpoints every 0.2 s, waits for its first checkpoint and kills the
-/// process (SIGKILL) while it is still running. Returns the partial directory.
-fn killed_run(out: &Path) -> PathBuf {
+/// Starts the run `run` of `case` with checkpoints every 0.2 s, waits for its first
+/// checkpoint and kills the process (SIGKILL) while it is still running. Returns the partial
+/// directory.
+fn killed_run(run: &[&str], case: &str, out: &Path) -> PathBuf {
     let out_s = out.to_str().unwrap();
     let mut child = Command::new(BIN)
-        .args(run_args(out_s, &["--checkpoint-every", "0.2"]))
+        .args(case_args(run, out_s, &["--checkpoint-every", "0.2"]))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let partial = out.join(".dam-break.partial");
+    let partial = out.join(format!(".{case}.partial"));
     let file = partial.join("checkpoint.bin");
     let t0 = Instant::now();
     while !file.exists() {
         assert!(
             child.try_wait().unwrap().is_none(),
-            "the run ended before its first checkpoint"
+            "{case}: the run ended before its first checkpoint"
         );
-        assert!(t0.elapsed() < Duration::from_secs(300), "no checkpoint");
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "{case}: no checkpoint"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     // Let it write a few more and step on past the last.
     std::thread::sleep(Duration::from_millis(700));
     assert!(
         child.try_wait().unwrap().is_none(),
-        "the run ended before it was killed: nothing to resume"
+        "{case}: the run ended before it was killed: nothing to resume"
     );
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(file.exists());
     assert!(
-        !out.join("dam-break").exists(),
-        "a killed run has no report"
+        !out.join(case).exists(),
+        "{case}: a killed run has no report"
     );
     partial
+}
+
+/// Runs `run` of `case` straight through, then killed and resumed: the resumed report is
+/// bitwise the straight one (snapshots included), the resumed run removes its partial
+/// directory and prints no note that the case writes no checkpoints. Returns a checkpoint
+/// the killed run wrote.
+fn killed_and_resumed(run: &[&str], case: &str, root: &Path) -> Vec<u8> {
+    let straight = root.join("straight");
+    let (code, err) = harness(&case_args(run, straight.to_str().unwrap(), &[]));
+    assert!(code == 0 || code == 1, "{case}: {err}");
+
+    let resumed = root.join("resumed");
+    let partial = killed_run(run, case, &resumed);
+    let saved = std::fs::read(partial.join("checkpoint.bin")).unwrap();
+    let (rcode, err) = harness(&["resume", resumed.join(case).to_str().unwrap(), "-q"]);
+    assert_eq!(rcode, code, "{case}: {err}");
+    assert!(
+        !err.contains(NO_CHECKPOINTS),
+        "{case}: the resumed run says it writes no checkpoints: {err}"
+    );
+    assert!(
+        !partial.exists(),
+        "{case}: the completed run removes its partial directory"
+    );
+    assert!(!resumed.join(case).join("checkpoint.bin").exists());
+    let a = comparable(&straight.join(case));
+    let b = comparable(&resumed.join(case));
+    let names = |v: &[(PathBuf, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&a), names(&b), "{case}");
+    assert!(
+        a.iter().any(|f| f.0.starts_with("vtk")),
+        "{case}: snapshots compared"
+    );
+    assert!(
+        a.iter().any(|f| f.0 == Path::new("timeseries.csv")),
+        "{case}: time series compared"
+    );
+    for ((p, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{case}: {} differs after the resume", p.display());
+    }
+    saved
 }
 
 #[test]
 fn a_killed_run_resumes_bitwise() {
     let dir = tempfile::tempdir().unwrap();
-    let straight = dir.path().join("straight");
-    let (code, err) = harness(&run_args(straight.to_str().unwrap(), &[]));
-    assert!(code == 0 || code == 1, "{err}");
-
-    let resumed = dir.path().join("resumed");
-    let partial = killed_run(&resumed);
-    // Keep a copy of the checkpoint for the refusals below.
-    let saved = std::fs::read(partial.join("checkpoint.bin")).unwrap();
-    let (rcode, err) = harness(&["resume", resumed.join("dam-break").to_str().unwrap(), "-q"]);
-    assert_eq!(rcode, code, "{err}");
-    assert!(
-        !partial.exists(),
-        "the completed run removes its partial directory"
-    );
-    assert!(!resumed.join("dam-break").join("checkpoint.bin").exists());
-    let a = comparable(&straight.join("dam-break"));
-    let b = comparable(&resumed.join("dam-break"));
-    let names = |v: &[(PathBuf, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
-    assert_eq!(names(&a), names(&b));
-    assert!(
-        a.iter().any(|f| f.0.starts_with("vtk")),
-        "snapshots compared"
-    );
-    for ((p, x), (_, y)) in a.iter().zip(&b) {
-        assert!(x == y, "{} differs after the resume", p.display());
-    }
-
+    let saved = killed_and_resumed(RUN, "dam-break", dir.path());
+    // The refusals below use the checkpoint of the killed run.
     refusals(dir.path(), &saved);
+}
+
+#[test]
+fn a_killed_square_droplet_resumes_bitwise() {
+    let dir = tempfile::tempdir().unwrap();
+    killed_and_resumed(SQUARE, "square-droplet", dir.path());
+}
+
+/// Every case whose time loops are legs, shortened: with --checkpoint-every it completes
+/// without the note of a case that writes no checkpoints. A static evaluation (no time loop,
+/// no leg) prints the note: the check sees it.
+#[test]
+fn cases_with_legs_print_no_note_that_they_write_no_checkpoints() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let out_s = out.to_str().unwrap();
+    let cases: &[(&str, &[&str])] = &[
+        ("hydrostatic", &["end_time=0.04"]),
+        ("dam-break", &["end_time=0.004"]),
+        ("square-droplet", &["end_time=0.002"]),
+        ("droplet-collision", &["end_time=0.001"]),
+        ("droplet-drift", &["end_time=0.001"]),
+        ("shifting-stress", &["end_time=0.02"]),
+        ("marangoni-layer", &["end_time=0.005"]),
+        ("conduction-gaussian", &["end_time=2e-4"]),
+        ("conduction-flux", &["end_time=2.8e-4"]),
+        ("stefan-melting", &["front_depth=20e-6"]),
+        ("moving-source", &["time_factor=0.05"]),
+    ];
+    for (case, sets) in cases {
+        let mut args = vec!["run", case, "--profile", "quick", "-q", "--threads", "2"];
+        for s in *sets {
+            args.extend_from_slice(&["--set", s]);
+        }
+        args.extend_from_slice(&["--out", out_s, "--checkpoint-every", "1000"]);
+        let (code, err) = harness(&args);
+        assert!(code == 0 || code == 1, "{case}: {err}");
+        assert!(
+            out.join(case).join("metrics.csv").exists(),
+            "{case} did not complete: {err}"
+        );
+        assert!(
+            !err.contains(NO_CHECKPOINTS),
+            "{case} says it writes no checkpoints: {err}"
+        );
+    }
+    let (code, err) = harness(&[
+        "run",
+        "gradient-linear",
+        "--profile",
+        "quick",
+        "-q",
+        "--out",
+        out_s,
+        "--checkpoint-every",
+        "1000",
+    ]);
+    assert!(code == 0 || code == 1, "{err}");
+    assert!(
+        err.contains("case gradient-linear writes no checkpoints"),
+        "the static case's note is missing: {err}"
+    );
 }
 
 /// Resuming `bytes` as the checkpoint of a fresh directory: exit 2, the message, no report.
