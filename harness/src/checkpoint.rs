@@ -103,7 +103,7 @@ pub struct LegRecord {
     pub variant: String,
     /// The leg had finished (its state is its end).
     pub done: bool,
-    /// Where the leg's loop stands (its next output, for [`crate::scenes::drive`]).
+    /// Where the leg's loop stands (its next output, for [`crate::scenes::drive_leg`]).
     pub cursor: u64,
     /// Wall time the leg had stepped for.
     pub wall: Duration,

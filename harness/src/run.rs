@@ -362,8 +362,9 @@ pub(crate) fn run_one(
         .is_some_and(|c| c.legs_begun() == 0)
     {
         let note = format!(
-            "case {} writes no checkpoints (its loops keep their samples outside a leg's \
-             record): a run that is killed starts again from the beginning",
+            "case {} writes no checkpoints (no loop of it is a leg of the run: it steps no \
+             simulation, or runs its simulations in parallel): a run that is killed starts \
+             again from the beginning",
             case.id()
         );
         eprintln!("note: {note}");

@@ -36,72 +36,11 @@ pub fn water_in_tank(
     p
 }
 
-/// Steps `sim` (the run of `variant`) to `end_time`, landing exactly on every multiple of
-/// `output_dt` to call `sample` (also at the start), with the case's progress bar and, under
-/// `--vtk`, a snapshot of the standard particle fields every N steps of the simulation and at
-/// the end (see [`crate::vtk`]). Returns the number of steps and the wall time of the stepping (snapshot
-/// writing excluded). Use [`drive_with_fields`] to add case-specific arrays to the snapshots.
-pub fn drive(
-    sim: &mut Simulation,
-    variant: &str,
-    end_time: f64,
-    output_dt: f64,
-    ctx: &mut RunContext,
-    sample: impl FnMut(&Simulation),
-) -> Result<(u64, Duration), CaseError> {
-    drive_with_fields(sim, variant, end_time, output_dt, ctx, |_, _| {}, sample)
-}
-
-/// [`drive`], with `fields` adding named point arrays (surface flag, curvature, normals,
-/// phase...) to each VTK snapshot; it is called only when a snapshot is written.
-pub fn drive_with_fields(
-    sim: &mut Simulation,
-    variant: &str,
-    end_time: f64,
-    output_dt: f64,
-    ctx: &mut RunContext,
-    fields: impl FnMut(&Simulation, &mut Snapshot),
-    sample: impl FnMut(&Simulation),
-) -> Result<(u64, Duration), CaseError> {
-    drive_custom(
-        sim,
-        variant,
-        end_time,
-        output_dt,
-        ctx,
-        |_| {},
-        fields,
-        sample,
-    )
-}
-
-/// [`drive_with_fields`] with `before_step` called before every step (a case that
-/// prescribes part of the state, e.g. an imposed temperature field: a function of the
-/// simulation's state and time, so that a resumed run prescribes the same).
-pub fn drive_custom(
-    sim: &mut Simulation,
-    variant: &str,
-    end_time: f64,
-    output_dt: f64,
-    ctx: &mut RunContext,
-    mut before_step: impl FnMut(&mut Simulation),
-    fields: impl FnMut(&Simulation, &mut Snapshot),
-    mut sample: impl FnMut(&Simulation),
-) -> Result<(u64, Duration), CaseError> {
-    let mut leg = Leg::transient(variant, (), sim.counters().steps);
-    drive_leg(
-        sim,
-        &mut leg,
-        end_time,
-        output_dt,
-        ctx,
-        |s, _| before_step(s),
-        fields,
-        |s, _| sample(s),
-    )
-}
-
-/// The loop of [`drive_custom`] as a leg of the run ([`RunContext::begin_leg`]): `sample`
+/// Steps `sim` (the run of the leg's variant) to `end_time`, landing exactly on every multiple
+/// of `output_dt` to call `sample` (also at the start), with the case's progress bar and,
+/// under `--vtk`, a snapshot of the standard particle fields (and those `fields` adds: surface
+/// flag, curvature, phase...) every N steps of the simulation and at the end (see
+/// [`crate::vtk`]). The loop is a leg of the run ([`RunContext::begin_leg`]): `sample`
 /// keeps what it records in the leg's record, so that a checkpoint (written at the end of a
 /// step when its interval has passed) holds the whole leg and a resumed run continues it
 /// bitwise; a leg that had finished is not stepped again. `before_step` is called before
