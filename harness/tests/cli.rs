@@ -194,6 +194,53 @@ fn a_variant_with_gates_that_stops_fails_the_case() {
 }
 
 #[test]
+fn a_variant_that_stops_keeps_its_time_series_rows() {
+    // A leg's rows live in its checkpointable record until the leg ends; a variant whose
+    // simulation stops (the case goes on with the others) must still write the rows it
+    // sampled, as it did when they were pushed as sampled. The density limit of 0.1 % stops
+    // each of these runs once its melt moves, a few outputs in. (The cases whose loops are
+    // `scenes::drive_leg` push their rows whatever it returns; these two have loops of their
+    // own.)
+    for (case, variant, set) in [
+        ("texturing-ti6al4v", "recoil", r#"variants=["recoil"]"#),
+        ("lpbf-316l", "200W", r#"variants=["200W"]"#),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out_dir = dir.path().join("reports");
+        let (code, out, err) = harness(
+            &[
+                "--quiet",
+                "run",
+                case,
+                "--profile",
+                "quick",
+                "--set",
+                set,
+                "--set",
+                "density_error_limit=0.001",
+            ],
+            &out_dir,
+        );
+        assert_eq!(code, 1, "{case}: {out}{err}");
+        assert!(
+            out.contains(&format!("variant {variant} stopped")),
+            "{case}: {out}"
+        );
+        let series = std::fs::read_to_string(out_dir.join(case).join("timeseries.csv"))
+            .unwrap_or_else(|e| panic!("{case}: no time series: {e}"));
+        let rows = series
+            .lines()
+            .skip(1)
+            .filter(|l| l.split(',').nth(1) == Some(variant))
+            .count();
+        assert!(
+            rows > 0,
+            "{case}: the stopped variant {variant} has no rows:\n{series}"
+        );
+    }
+}
+
+#[test]
 fn an_expected_failure_does_not_cover_another_profile() {
     // Issue 17: the drift of 0.474 dx was reported xfail at the quick profile, where the
     // expected failure of Wendland C2 was never measured.

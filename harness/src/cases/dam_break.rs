@@ -404,7 +404,7 @@ fn run_variant(
     };
     let snap_times = [1.0, 2.0, 3.0];
     let mut leg = ctx.begin_leg(variant, &mut sim, Record::default())?;
-    let (steps, wall) = drive_leg(
+    let driven = drive_leg(
         &mut sim,
         &mut leg,
         p.end_time,
@@ -436,9 +436,11 @@ fn run_variant(
                 rec.snapshots.push((ts_snap, s.time(), sp.clone()));
             }
         },
-    )?;
+    );
+    // The rows go to the time series also when the simulation stopped.
     let Record { rows, snapshots } = leg.record;
     ts.push_rows(variant, rows);
+    let (steps, wall) = driven?;
 
     let sim_curve: Vec<(f64, f64)> = ts
         .rows

@@ -755,7 +755,13 @@ pub fn run_track(
         if stop <= t {
             stop = max_time.min(t + p.output_dt);
         }
-        sim.step_until(stop).map_err(CaseError::sim(name))?;
+        if let Err(e) = sim.step_until(stop) {
+            // The rows sampled so far reach the time series also when the simulation stops.
+            if let Some(ts) = timeseries {
+                ts.push_rows(name, std::mem::take(&mut leg.record.rows));
+            }
+            return Err(CaseError::sim(name)(e));
+        }
         if let Some(c) = ctx.as_deref_mut() {
             c.progress
                 .update(sim.time(), sim.counters().steps - leg.first_step);
@@ -769,9 +775,7 @@ pub fn run_track(
     let steps = sim.counters().steps - leg.first_step;
     let rec = leg.record;
     if let Some(ts) = timeseries {
-        for (t, values) in &rec.rows {
-            ts.push(*t, name, values.clone());
-        }
+        ts.push_rows(name, rec.rows);
     }
     let mut frames = rec.frames;
     frames.push(Frame::of(&sim));

@@ -552,7 +552,12 @@ fn run_variant(
         if stop <= t {
             stop = p.max_time.min(t + p.output_dt);
         }
-        sim.step_until(stop).map_err(CaseError::sim(name))?;
+        if let Err(e) = sim.step_until(stop) {
+            // The rows sampled so far reach the time series also when the simulation stops.
+            out.timeseries
+                .push_rows(name, std::mem::take(&mut leg.record.rows));
+            return Err(CaseError::sim(name)(e));
+        }
         ctx.progress
             .update(sim.time(), sim.counters().steps - leg.first_step);
         ctx.save_if_due(&leg, &sim, leg.wall_before + started.elapsed() - io)?;
