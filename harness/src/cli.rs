@@ -43,7 +43,7 @@ pub enum Command {
     All(AllArgs),
     /// Run cases at several resolutions: error against cost and against dx, observed orders.
     Convergence(ConvergenceArgs),
-    /// Regenerate OUT/README.md from the files in OUT (runs nothing).
+    /// Regenerate OUT/README.md and OUT/summary.csv from the files in OUT (runs nothing).
     Report(ReportArgs),
     /// Print every parameter of a case with its default, unit and allowed range.
     Describe(DescribeArgs),
@@ -384,11 +384,13 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                 .parent()
                 .filter(|p| !p.as_os_str().is_empty())
                 .map_or_else(|| PathBuf::from("."), PathBuf::from);
+            run::write_summary(&out, &registry)?;
             let path = report::write_readme(&out, &registry, &reference_root(&cli))?;
             println!("wrote {}", path.display());
             Ok(run::exit_code(std::slice::from_ref(&result)))
         }
         Command::Report(args) => {
+            run::write_summary(&args.out, &registry)?;
             let path = report::write_readme(&args.out, &registry, &reference_root(&cli))?;
             println!("wrote {}", path.display());
             Ok(0)

@@ -220,12 +220,21 @@ fn run_refreshes_the_readme_and_report_reproduces_it() {
     let after_run = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(after_run.contains("## dam-break") && after_run.contains("**fail**"));
     assert!(after_run.contains("(dam-break/surge_front.png)"));
+    let summary_after_run = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(summary_after_run.contains("dam-break,delta-sph,"));
+    // `report` rewrites summary.csv from the files too: a stale one is replaced, bitwise as
+    // the run wrote it.
+    std::fs::write(out.join("summary.csv"), "stale\n").unwrap();
     let (code, stdout, err) = harness(&["report"], &out);
     assert_eq!(code, 0, "{err}");
     assert!(stdout.contains("README.md"));
     assert_eq!(
         after_run,
         std::fs::read_to_string(out.join("README.md")).unwrap()
+    );
+    assert_eq!(
+        summary_after_run,
+        std::fs::read_to_string(out.join("summary.csv")).unwrap()
     );
 }
 
