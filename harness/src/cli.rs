@@ -384,7 +384,6 @@ pub fn execute(cli: Cli) -> Result<u8, HarnessError> {
                 .parent()
                 .filter(|p| !p.as_os_str().is_empty())
                 .map_or_else(|| PathBuf::from("."), PathBuf::from);
-            run::write_summary(&out, &registry)?;
             let path = report::write_readme(&out, &registry, &reference_root(&cli))?;
             println!("wrote {}", path.display());
             Ok(run::exit_code(std::slice::from_ref(&result)))
