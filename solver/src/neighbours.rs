@@ -129,6 +129,13 @@ impl CellGrid {
         self.ny = ((ext.y * self.inv_cell).floor() as usize + 1).max(1);
         let (nx, ny, origin, inv) = (self.nx, self.ny, self.origin, self.inv_cell);
         let ncell = nx * ny;
+        // Headroom, so that a bounding box that grows (a splash, a melt pool's rim rising)
+        // does not reallocate the cell arrays at each rebuild that it grows.
+        if self.cell_start.capacity() < ncell + 1 {
+            let cells = ncell + ncell / 4 + 1;
+            self.cell_start.reserve(cells - self.cell_start.len());
+            self.cursor.reserve(cells - self.cursor.len());
+        }
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
         self.cell_of.resize(n, 0);
@@ -318,6 +325,12 @@ impl CellList {
                     block.offsets.push(len as u32);
                 }
                 block.indices.truncate(len);
+                // Headroom, so that the steps of a flow whose pairs grow (a compressed front,
+                // a melt pool filling with liquid) write into storage already there: a block
+                // reallocates only when its pairs outgrow the last reservation by a quarter.
+                if block.indices.capacity() < len + len / 4 + SELECT {
+                    block.indices.reserve(len / 2 + SELECT);
+                }
             });
     }
 
@@ -384,6 +397,53 @@ mod tests {
             y.sort_unstable();
             assert_eq!(x, y, "neighbours of {i} differ");
         }
+    }
+
+    /// The storage of every block, as (pointer, capacity) of its indices and of the grid's cell
+    /// starts: equal before and after a rebuild when it allocated nothing.
+    fn storage(search: &CellList, list: &NeighbourList) -> Vec<(usize, usize)> {
+        let mut v: Vec<(usize, usize)> = list
+            .blocks
+            .iter()
+            .map(|b| (b.indices.as_ptr() as usize, b.indices.capacity()))
+            .collect();
+        let g = &search.grid;
+        v.push((g.cell_start.as_ptr() as usize, g.cell_start.capacity()));
+        v.push((g.cursor.as_ptr() as usize, g.cursor.capacity()));
+        v
+    }
+
+    #[test]
+    fn a_rebuild_with_more_pairs_or_a_larger_box_keeps_its_storage() {
+        // 2000 particles at random in a box (four blocks; on a lattice a compression adds
+        // whole shells of pairs at once), then the same cloud compressed
+        // towards its centre by 5 % (about 1.1 times the pairs) and one particle moved to
+        // 10 dx left of the box (a fifth more cells): the headroom of the first build (a
+        // quarter at least) takes both.
+        let mut next = rng(11);
+        let dx = 1.0;
+        let mut pos: Vec<Vec2> = (0..2000)
+            .map(|_| Vec2::new(50.0 * dx * next(), 40.0 * dx * next()))
+            .collect();
+        let radius = 2.2 * dx;
+        let mut search = CellList::new();
+        let mut list = NeighbourList::default();
+        search.build(&pos, radius, &mut list);
+        let pairs: usize = (0..pos.len()).map(|i| list.of(i).len()).sum();
+        let before = storage(&search, &list);
+        let centre = Vec2::new(25.0, 20.0);
+        for p in &mut pos {
+            *p = centre + (*p - centre) * 0.95;
+        }
+        pos[0].x = -10.0 * dx;
+        search.build(&pos, radius, &mut list);
+        let grown: usize = (0..pos.len()).map(|i| list.of(i).len()).sum();
+        assert!(
+            grown as f64 > 1.08 * pairs as f64,
+            "the compression must add pairs: {pairs} -> {grown}"
+        );
+        assert_eq!(storage(&search, &list), before, "a rebuild reallocated");
+        assert_same_sets(&list, &brute_force(&pos, radius));
     }
 
     #[test]

@@ -28,8 +28,14 @@
 //!    penetration after the step's first evaluation (the wall extrapolation finds each wall
 //!    particle's nearest fluid particle as it visits the pairs) ([`crate::physics::Monitors`]).
 //!
-//! Every buffer is allocated when the simulation is built; the step loop does not allocate
-//! (except when a neighbour list outgrows its capacity).
+//! Every buffer is allocated when the simulation is built or sized by its first step; the
+//! steps after it do not allocate (`harness/tests/alloc.rs` counts the blocks of every scene
+//! of `harness bench` over hundreds of steps with neighbour rebuilds). The neighbour blocks
+//! and the cell grid keep a quarter of headroom, so only a list whose pairs, or a grid whose
+//! cells, outgrow that reallocate. A step called from outside every rayon pool is handed to
+//! the global pool through rayon's injector queue, which allocates one block per 63
+//! hand-overs (crossbeam-deque's block size); a run inside `ThreadPool::install`, as the
+//! harness runs, has none.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
