@@ -5,10 +5,15 @@
 //! cargo run --release -p meltsph --example steps -- dam-break 20000 50
 //! cargo run --release -p meltsph --example steps -- droplet 20000 50
 //! cargo run --release -p meltsph --example steps -- dam-break 20000 50 0.1 monitors-off
+//! cargo run --release -p meltsph --example steps -- dam-break 100000 200 0.1 monitors-on 1500 10
 //! ```
 //!
 //! The optional fourth argument is the neighbour skin; a fifth, `monitors-off`, switches the
-//! domain, time-step and wall-penetration monitors off (to price them).
+//! domain, time-step and wall-penetration monitors off (to price them; any other word keeps
+//! them); a sixth is a number of untimed steps first (a developed flow, which rebuilds its
+//! lists every few steps and whose particles are no longer on a lattice, against the first
+//! steps from rest), and a seventh the re-ordering period in rebuilds
+//! (`NeighbourSettings::reorder_every`). The phase times are those of the timed steps.
 
 use meltsph::geometry::{lattice_block, lattice_disc, tank_walls};
 use meltsph::physics::{DensityDiffusion, Viscosity};
@@ -64,7 +69,16 @@ fn main() {
             wall_penetration: None,
         };
     }
+    if let Some(r) = args.get(7).and_then(|s| s.parse().ok()) {
+        ph.neighbours.reorder_every = r;
+    }
+    let warmup: usize = args.get(6).and_then(|s| s.parse().ok()).unwrap_or(0);
     let mut sim = Simulation::new(p, ph).expect("valid scene");
+    for _ in 0..warmup {
+        sim.step().expect("stable");
+    }
+    let rebuilds = sim.counters().rebuilds;
+    let before = sim.phase_times().entries();
     let t0 = std::time::Instant::now();
     for _ in 0..steps {
         sim.step().expect("stable");
@@ -74,9 +88,10 @@ fn main() {
     println!(
         "{scene}: {n} particles, {steps} steps, {secs:.3} s, {:.3e} particle-steps/s, {} rebuilds",
         (n * steps) as f64 / secs,
-        sim.counters().rebuilds
+        sim.counters().rebuilds - rebuilds
     );
-    for (phase, seconds) in sim.phase_times().entries() {
-        println!("  {phase:<10} {seconds:8.3} s");
+    println!("  after {warmup} untimed steps (t = {:.4} s)", sim.time());
+    for ((phase, seconds), (_, earlier)) in sim.phase_times().entries().into_iter().zip(before) {
+        println!("  {phase:<10} {:8.3} s", seconds - earlier);
     }
 }
