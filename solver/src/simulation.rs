@@ -29,8 +29,8 @@
 //!    particle's nearest fluid particle as it visits the pairs) ([`crate::physics::Monitors`]).
 //!
 //! Every buffer is allocated when the simulation is built or sized by its first step; the
-//! steps after it do not allocate (`harness/tests/alloc.rs` counts the blocks of every scene
-//! of `harness bench` over hundreds of steps with neighbour rebuilds). The neighbour blocks
+//! steps after it do not allocate (`tests/tests/allocation.rs` counts the allocations of the
+//! steps of the bench scenes, rebuilds and re-orderings included). The neighbour blocks
 //! and the cell grid keep a quarter of headroom, so only a list whose pairs, or a grid whose
 //! cells, outgrow that reallocate. A step called from outside every rayon pool is handed to
 //! the global pool through rayon's injector queue, which allocates one block per 63

@@ -2,7 +2,9 @@
 //! dam break (walls, the fluid core), of the square droplet (the surface pipeline with the
 //! geometric curvature) and of a heated droplet (geometric-fit curvature with the band delta,
 //! the Marangoni force of the interpolation gradient, heat conduction) make no heap allocation, neighbour-list
-//! rebuilds and a re-ordering of the particles by cell included.
+//! rebuilds and a re-ordering of the particles by cell included; so do the texturing step's
+//! (every term of a melt pool), over 30 steps with a skin that forces rebuilds and over 600
+//! steps as the case runs them, long enough for the melt to grow the grid's bounding box.
 //!
 //! `allocation_counter::measure` counts the allocations of the calling thread; the steps run
 //! inside a one-thread pool so that every task of the parallel loops runs on that thread (the
@@ -81,4 +83,12 @@ fn texturing_steps_allocate_nothing() {
     let (p, mut ph) = texturing_scene(3_000);
     ph.neighbours.skin = 1e-6;
     steps_allocate_nothing("texturing", (p, ph), 30, 30);
+}
+
+#[test]
+fn a_long_texturing_run_allocates_nothing() {
+    // 600 steps with the case's skin (dozens of rebuilds): the melt rises, the bounding box of the
+    // particles grows and the cell grid takes more cells. Before the grid kept headroom, this
+    // allocated 2 blocks at the 349th step (the grid's cell starts and cursors).
+    steps_allocate_nothing("texturing, 600 steps", texturing_scene(3_000), 20, 600);
 }
