@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Mutation testing of the solver's physics modules with cargo-mutants (issue 17): plants each
 # mutant of the physics modules (settings in .cargo/mutants.toml), runs the solver's own tests (its unit
-# and integration tests, `-p meltsph --tests --profile fast`) against it, and writes
+# and integration tests, `-p meltsph --tests --profile mutants`) against it, and writes
 # reports/mutation/summary.csv (file,mutants,caught,missed,unviable,timeout), missed.csv (every
 # missed mutant, with the reason recorded in equivalent.csv when it is equivalent) and
 # README.md (the commit, the command, the totals), merging the run into the committed record of
-# every earlier run (outcomes.csv, listed.csv, runs.csv; summarise.py). Not run in CI: one to
-# four minutes per mutant on two shared cores (a rebuild of the solver and its tests), some 1570
-# mutants: a day or more.
+# every earlier run (outcomes.csv, listed.csv, runs.csv; summarise.py). Not run in CI: half a
+# minute to two minutes per mutant on two shared cores (a rebuild of the solver and its tests
+# at opt-level 1), some 1570 mutants: half a day or more.
 #
 #   reports/mutation/run.sh                      # every physics module
 #   reports/mutation/run.sh solver/src/fluid.rs  # some files (each -f glob of cargo-mutants)

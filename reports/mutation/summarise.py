@@ -195,8 +195,9 @@ def main(dirs):
         "",
         "Written by `reports/mutation/run.sh` (cargo-mutants over `solver/src/fluid.rs`, "
         "`boundary.rs`, `integrate.rs`, `thermal.rs` and `solver/src/surface/*.rs`, against the "
-        "solver's own unit and integration tests, `cargo test -p meltsph --tests --profile fast`; "
-        "settings in `.cargo/mutants.toml`). Not run in CI.",
+        "solver's own unit and integration tests, `cargo test -p meltsph --tests --profile mutants`; "
+        "settings in `.cargo/mutants.toml`; the runs up to d88ad10 used the `fast` profile, "
+        "which differs only in its optimisation level and computes the same numbers). Not run in CI.",
         "",
         f"- commit(s): {'; '.join(commits) or 'unknown'} (outcomes.csv names the commit of each mutant's outcome)",
         f"- cargo-mutants: {', '.join(versions)}",
