@@ -151,12 +151,17 @@ pub(crate) fn scene_particles(p: &SquareDropletParams) -> f64 {
 pub fn droplet_points(p: &SquareDropletParams) -> Vec<Vec2> {
     match p.shape {
         Shape::Square => {
-            // Lattice nodes -L/2 ..= L/2 (the paper's 41 x 41 at L = 10 mm, dx = 0.25 mm).
+            // Lattice nodes -L/2 ..= L/2 (the paper's 41 x 41 at L = 10 mm, dx = 0.25 mm), each
+            // coordinate an odd or even integer times dx / 2, so that the nodes are exactly
+            // mirror-symmetric in x and in y: k (dx / 2) and -k (dx / 2) are exact negatives.
+            // `i dx - (n - 1) dx / 2` rounds differently for i and n - 1 - i (a 10^-18 m
+            // asymmetry at 0.25 mm), which the paper's geometric scheme turned into a net
+            // momentum (stress-low-viscosity README).
             let n = (p.length / p.dx).round() as i64 + 1;
-            let half = 0.5 * (n - 1) as f64 * p.dx;
+            let h = 0.5 * p.dx;
             (0..n)
                 .flat_map(|j| (0..n).map(move |i| (i, j)))
-                .map(|(i, j)| Vec2::new(i as f64 * p.dx - half, j as f64 * p.dx - half))
+                .map(|(i, j)| Vec2::new((2 * i - (n - 1)) as f64 * h, (2 * j - (n - 1)) as f64 * h))
                 .collect()
         }
         Shape::Circle => meltsph::geometry::lattice_disc(Vec2::zeros(), p.radius, p.dx),
@@ -508,4 +513,46 @@ fn run_scheme(
         },
         state: sp,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    /// The square's nodes are their own mirror images in x and in y, bit for bit, at the
+    /// paper's spacing and at quick's: with `i dx - L/2` ten of the 21 columns at 0.5 mm and
+    /// fourteen of the 41 at 0.25 mm were not.
+    #[test]
+    fn the_square_lattice_is_exactly_mirror_symmetric() {
+        for dx in [0.25e-3, 0.5e-3, 0.125e-3] {
+            let p = SquareDropletParams {
+                dx,
+                ..Default::default()
+            };
+            let points = droplet_points(&p);
+            let n = (p.length / dx).round() as usize + 1;
+            assert_eq!(points.len(), n * n, "dx = {dx}");
+            let set: HashSet<(u64, u64)> = points
+                .iter()
+                .map(|x| (x.x.to_bits(), x.y.to_bits()))
+                .collect();
+            for x in &points {
+                for m in [Vec2::new(-x.x, x.y), Vec2::new(x.x, -x.y)] {
+                    // `+ 0.0` makes the mirror image -0.0 of the node 0.0 the same bits.
+                    let found = set.contains(&((m.x + 0.0).to_bits(), (m.y + 0.0).to_bits()));
+                    assert!(
+                        found,
+                        "dx = {dx}: the mirror image {m:?} of {x:?} is not a node"
+                    );
+                }
+            }
+            let extent = points.iter().fold(0.0f64, |a, x| a.max(x.x.abs()));
+            let error = (extent - 0.5 * p.length).abs() / (0.5 * p.length);
+            assert!(
+                error < 1e-12,
+                "dx = {dx}: the nodes reach {extent} m, not L/2"
+            );
+        }
+    }
 }
