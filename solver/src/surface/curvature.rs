@@ -587,6 +587,18 @@ fn ccsf<K: SphKernel>(
 /// a stencil that would be larger keeps the first ones found, in the fixed gather order).
 pub const FIT_STENCIL_MAX: usize = 128;
 
+/// The least n_i . n_j (unit Eq. 8 normals) for which surface particle j counts as on the
+/// same face as i in a `geometric-fit` stencil. The face test is n_i . n_j > 0 (the other face
+/// of a thin film has n_j = -n_i); a margin of 1e-9 instead of 0 keeps round-off from deciding
+/// it for normals that are perpendicular in exact arithmetic, which a lattice makes exactly:
+/// on the square droplet's edge, the particle three spacings from a corner has an x-symmetric
+/// neighbourhood (its normal's x component is 0 to round-off), and with the bare sign a
+/// particle of the adjacent edge and its mirror image took it into their stencils differently
+/// (a 15 % difference of curvature between mirror images, and a net force on a symmetric
+/// droplet). On a surface off the lattice an n_i . n_j within 1e-9 of 0 is as rare as any
+/// other value, so the margin changes nothing there.
+pub const FIT_SAME_FACE_MIN: f64 = 1e-9;
+
 /// The resolved constants of `geometric-fit` (lengths in m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitSettings {
@@ -613,8 +625,8 @@ impl FitSettings {
 }
 
 /// The stencil of `geometric-fit` at particle i: the surface particles j != i within
-/// `fit.radius` of r_i whose Eq. (8) normal is on the same side as n_i (n_i . n_j > 0: the
-/// other face of a thin film is left out). Within the kernel support they come from i's
+/// `fit.radius` of r_i whose Eq. (8) normal is on the same side as n_i (n_i . n_j >
+/// [`FIT_SAME_FACE_MIN`]: the other face of a thin film is left out). Within the kernel support they come from i's
 /// neighbour list; beyond it, along the surface: the surface neighbours (within 2h) of
 /// particles already in the stencil, breadth first, until no new one is found. Writes the
 /// indices into `buf` in that fixed order and returns how many; no heap allocation.
@@ -630,7 +642,9 @@ pub fn fit_stencil(
     let r2 = fit.radius * fit.radius;
     let hop2 = r2.min(fit.support * fit.support);
     let usable = |j: usize| {
-        j != i && input.class[j] == SurfaceClass::Surface && input.normal[j].dot(&ni) > 0.0
+        j != i
+            && input.class[j] == SurfaceClass::Surface
+            && input.normal[j].dot(&ni) > FIT_SAME_FACE_MIN
     };
     let mut count = 0;
     for &j in input.neighbours.of(i) {
@@ -1308,6 +1322,45 @@ mod tests {
         // Rows 1 and 3 equal: singular.
         let singular = [[1.0, 2.0, 3.0], [0.5, 4.0, 1.0], [1.0, 2.0, 3.0]];
         assert!(solve3(&singular, &rhs).is_none());
+    }
+
+    /// On exactly mirror-symmetric particles (a 41 x 41 square of nodes k dx / 2, the square
+    /// droplet's, and a lattice disc) the mirror image x -> -x of a particle gets the mirrored
+    /// curvature: kappa equal and the normal mirrored, to round-off, for the paper's scheme
+    /// and for `geometric-fit`. With the bare sign n_i . n_j > 0 as the stencil's face test
+    /// (no [`FIT_SAME_FACE_MIN`]), `geometric-fit` gave four particles on the square's edges
+    /// three spacings from a corner a curvature 15 % from their mirror images'.
+    #[test]
+    fn mirror_images_get_mirrored_curvatures() {
+        let dx = 0.25e-3;
+        let h = 0.5 * dx;
+        let square: Vec<Vec2> = (0..41i64)
+            .flat_map(|j| (0..41i64).map(move |i| (i, j)))
+            .map(|(i, j)| Vec2::new((2 * i - 40) as f64 * h, (2 * j - 40) as f64 * h))
+            .collect();
+        let disc = lattice_disc(Vec2::zeros(), 5.0e-3, dx);
+        for (shape, points) in [("square", square), ("disc", disc)] {
+            let s = Scene::new(&points, dx);
+            let mirror: Vec<usize> = points
+                .iter()
+                .map(|x| {
+                    let found = points.iter().position(|y| y.x == -x.x && y.y == x.y);
+                    found.expect("the points are mirror-symmetric")
+                })
+                .collect();
+            for scheme in [CurvatureScheme::Geometric, CurvatureScheme::GeometricFit] {
+                let c = s.eval(scheme, &CurvatureOptions::default());
+                for i in s.surface() {
+                    let (a, b) = (c[i], c[mirror[i]]);
+                    let what = format!("{shape}, {}, particle {i}", scheme.name());
+                    // kappa is of order 1/R = 200 1/m, or 0 on a straight edge.
+                    let close = (a.kappa - b.kappa).abs() <= 1e-12 * a.kappa.abs().max(1.0);
+                    assert!(close, "{what}: kappa {} against {}", a.kappa, b.kappa);
+                    let mirrored = Vec2::new(-b.normal.x, b.normal.y);
+                    assert!((a.normal - mirrored).norm() < 1e-12, "{what}: normals");
+                }
+            }
+        }
     }
 
     #[test]
