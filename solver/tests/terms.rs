@@ -28,7 +28,7 @@ use meltsph::kernel::{CubicSpline, SphKernel, WendlandC2};
 use meltsph::physics::{ArtificialViscosity, DensityDiffusion, TensileCorrection, Viscosity, Xsph};
 use meltsph::surface::moments::{Moments, moments};
 use meltsph::surface::{
-    CurvatureScheme, GradientScheme, Marangoni, Recoil, SigmaModel, SurfacePhysics,
+    CurvatureScheme, GradientScheme, Marangoni, Recoil, SigmaModel, SurfaceClass, SurfacePhysics,
 };
 use meltsph::{KernelKind, Kind, Particles, Physics, Simulation, Vec2};
 
@@ -908,6 +908,48 @@ fn marangoni_pulls_the_surface_from_hot_to_cold_at_dsigma_dt_grad_t_delta() {
         }
     }
     assert_eq!(top, 32);
+}
+
+/// The band extension of the Marangoni gradient (`GradientOptions::band`) applies to the
+/// schemes evaluated on the surface set only. On a slab with T = T0 + a (x - x0)^2 (a gradient
+/// that changes along the surface), the paper's Eq. (33) interpolation with the band gives the
+/// transitional particles its surface values (the Shepard mean of their surface neighbours')
+/// and without it leaves them at zero, every other particle unchanged; kgc, evaluated at every
+/// particle, gets the same gradient bit for bit with the band on and off.
+#[test]
+fn the_band_extension_applies_to_the_surface_set_schemes_only() {
+    let dx = 1e-5;
+    let (a, x0) = (1.0e10, 20.0 * dx); // K/m^2, m: grad T = 2 a (x - x0), 4e5 K/m at 2 dx
+    let gradients = |scheme: GradientScheme, band: bool| {
+        let mut marangoni = Marangoni::new(scheme);
+        marangoni.options.band = band;
+        let surface = SurfacePhysics {
+            tension: None,
+            marangoni: Some(marangoni),
+            recoil: None,
+            ..SurfacePhysics::tension(1.5, CurvatureScheme::Plain)
+        };
+        let (sim, _) = hot_slab(dx, surface, |x| 2000.0 + a * (x.x - x0).powi(2));
+        let state = sim.surface().unwrap();
+        (state.grad_t.clone(), state.class.clone())
+    };
+    let (kgc_band, _) = gradients(GradientScheme::Kgc, true);
+    let (kgc_alone, _) = gradients(GradientScheme::Kgc, false);
+    assert!(kgc_band == kgc_alone, "the band changed kgc's gradient");
+    let (band, class) = gradients(GradientScheme::Interpolation, true);
+    let (alone, _) = gradients(GradientScheme::Interpolation, false);
+    let mut extended = 0;
+    for i in 0..class.len() {
+        if class[i] == SurfaceClass::Transitional {
+            assert_eq!(alone[i], Vec2::zeros(), "particle {i} without the band");
+            if band[i].x.abs() > 1e4 {
+                extended += 1;
+            }
+        } else {
+            assert_eq!(band[i], alone[i], "particle {i} ({:?})", class[i]);
+        }
+    }
+    assert!(extended > 20, "{extended} transitional particles extended");
 }
 
 /// Eqs. (35)-(38) through the whole step's rates: a disc at a uniform 3800 K (above Ti6Al4V's

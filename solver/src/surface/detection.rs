@@ -240,6 +240,85 @@ mod tests {
         }
     }
 
+    /// Transitional particles are those with a surface particle within the kernel support 2h
+    /// (strictly: W vanishes at 2h), not within the reach of the neighbour list. The list
+    /// carries the simulation's skin (1.1 times the support), and the third row below a free
+    /// top is 3 dx deep: outside 2h = 2.9 dx at h = 1.45 dx but inside the list, and at exactly
+    /// 2h at h = 1.5 dx with dx = 0.25 m (every coordinate and distance exact in binary). Rows
+    /// 1 and 2 below the top are transitional, rows 3 and deeper inner (away from the sides and
+    /// the bottom).
+    #[test]
+    fn the_transitional_band_ends_at_the_kernel_support() {
+        for (dx, h_over_dx) in [(0.1, 1.45), (0.25, 1.5)] {
+            let (w, d) = (40.0 * dx, 20.0 * dx);
+            let mut p = Particles::new();
+            for x in lattice_block(Vec2::zeros(), Vec2::new(w, d), dx) {
+                p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
+            }
+            let k = CubicSpline::new(h_over_dx * dx);
+            let mut list = NeighbourList::default();
+            CellList::new().build(&p.pos, 1.1 * k.support(), &mut list);
+            let mut m = Vec::new();
+            moments(&k, &p, &list, &mut m);
+            let mut c = Vec::new();
+            detect(&k, &p, &list, &m, &DetectionSettings::default(), &mut c);
+            let mut checked = 0;
+            for (i, x) in p.pos.iter().enumerate() {
+                let rows_below_top = ((d - 0.5 * dx - x.y) / dx).round() as i64;
+                let from_sides = x.x.min(w - x.x);
+                if from_sides < 5.0 * dx || x.y < 5.0 * dx {
+                    continue;
+                }
+                let expected = match rows_below_top {
+                    0 => SurfaceClass::Surface,
+                    1 | 2 => SurfaceClass::Transitional,
+                    _ => SurfaceClass::Inner,
+                };
+                let at = format!("h = {h_over_dx} dx: {x:?}, {rows_below_top} rows below the top");
+                assert_eq!(c[i], expected, "{at}");
+                checked += 1;
+            }
+            assert!(checked > 400, "{checked} particles checked");
+        }
+    }
+
+    /// Marrone's first test decides before the scan: a particle whose div r reaches
+    /// `div_r_fraction` times the dimension (1.6) is not surface, whatever its scan region
+    /// holds. On a jittered disc (spread dx / 2, h = 1.5 dx) one such particle, 1.65 in div r,
+    /// has an empty scan region, so the scan alone would flag it; with the threshold it stays
+    /// out of the surface (transitional).
+    #[test]
+    fn the_div_r_threshold_keeps_a_full_support_out_of_the_surface() {
+        let dx = 0.1;
+        let mut p = Particles::new();
+        for x in jittered_lattice_disc(Vec2::zeros(), 1.5, dx, 0.5 * dx) {
+            p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
+        }
+        let k = CubicSpline::new(1.5 * dx);
+        let mut list = NeighbourList::default();
+        CellList::new().build(&p.pos, 1.1 * k.support(), &mut list);
+        let mut m = Vec::new();
+        moments(&k, &p, &list, &mut m);
+        let settings = DetectionSettings::default();
+        let mut c = Vec::new();
+        detect(&k, &p, &list, &m, &settings, &mut c);
+        let threshold = settings.div_r_fraction * DIM;
+        let support2 = k.support() * k.support();
+        let mut scan_alone_flags = 0;
+        for i in 0..p.len() {
+            if m[i].div_r() < threshold {
+                continue;
+            }
+            let at = format!("{:?}: div r {}", p.pos[i], m[i].div_r());
+            assert_ne!(c[i], SurfaceClass::Surface, "{at}");
+            let (h, inf) = (k.h(), f64::INFINITY);
+            if is_surface(i, h, support2, inf, &p, &list, &m[i], &settings) {
+                scan_alone_flags += 1;
+            }
+        }
+        assert!(scan_alone_flags >= 1, "no particle tests the threshold");
+    }
+
     #[test]
     fn rotated_square_flags_exactly_its_perimeter() {
         let dx = 0.1;

@@ -255,26 +255,10 @@ impl SurfaceState {
         self.apply(kernel, p, neighbours, physics, acc);
     }
 
-    /// [`evaluate`](Self::evaluate) when `self.moments` already holds pass 1 for `p` (the
-    /// simulation computes it inside the fluid pass, see
-    /// [`crate::fluid::fluid_rates_and_moments`]).
-    pub fn evaluate_from_moments<K: SphKernel>(
-        &mut self,
-        kernel: &K,
-        p: &Particles,
-        neighbours: &NeighbourList,
-        physics: &SurfacePhysics,
-        acc: &mut [Vec2],
-    ) {
-        assert_eq!(self.moments.len(), p.len(), "pass 1 of these particles");
-        let detection = physics.needs_detection().then_some(&physics.detection);
-        self.classify(kernel, p, neighbours, detection);
-        self.apply(kernel, p, neighbours, physics, acc);
-    }
-
     /// Normals and (if `detection` is given) the surface set, when `self.moments` already holds
-    /// pass 1 for `p` (the first half of [`evaluate_from_moments`](Self::evaluate_from_moments),
-    /// for a simulation whose losses need the surface set with or without surface forces).
+    /// pass 1 for `p`: the simulation computes it inside the fluid pass (see
+    /// [`crate::fluid::fluid_rates_and_moments`]), and its losses need the surface set with or
+    /// without surface forces. The first half of [`evaluate`](Self::evaluate) without pass 1.
     pub fn classify_from_moments<K: SphKernel>(
         &mut self,
         kernel: &K,
@@ -287,7 +271,7 @@ impl SurfaceState {
     }
 
     /// The surface forces after [`classify_from_moments`](Self::classify_from_moments) (the
-    /// second half of [`evaluate_from_moments`](Self::evaluate_from_moments)), added to `acc`.
+    /// second half of [`evaluate`](Self::evaluate)), added to `acc`.
     pub fn apply_forces<K: SphKernel>(
         &mut self,
         kernel: &K,
