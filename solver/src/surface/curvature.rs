@@ -1324,6 +1324,37 @@ mod tests {
         assert!(solve3(&singular, &rhs).is_none());
     }
 
+    /// The Eq. (8) normal needs |grad c| h above `NORMAL_FLOOR_H` (1e-8, round-off level), a
+    /// floor relative to h: in the middle of a lattice (dx = 10 um), the neighbour two spacings
+    /// away moved by 1e-11 dx leaves the particle without a normal (|grad c| h = 1.3e-12, while
+    /// |grad c| itself is 9e-8 1/m, above an absolute 1e-8), moved by 1e-6 dx gives it a unit
+    /// one. (Not the nearest neighbour: at q = dx / h = 2/3 the cubic spline's second
+    /// derivative vanishes, so moving it changes grad c only to second order.)
+    #[test]
+    fn the_normal_floor_is_relative_to_h() {
+        let dx = 1e-5;
+        let h = 0.5 * dx;
+        let lattice: Vec<Vec2> = (0..21i64)
+            .flat_map(|j| (0..21i64).map(move |i| (i, j)))
+            .map(|(i, j)| Vec2::new((2 * i - 20) as f64 * h, (2 * j - 20) as f64 * h))
+            .collect();
+        let centre = 10 * 21 + 10;
+        for (shift, has_normal) in [(1e-11, false), (1e-6, true)] {
+            let mut points = lattice.clone();
+            points[centre + 2].x += shift * dx;
+            let s = Scene::new(&points, dx);
+            let grad_h = s.state.moments[centre].grad_c.norm() * s.k.h();
+            let n = s.state.normal[centre];
+            let what = format!("shift {shift} dx: |grad c| h = {grad_h:e}, normal {n:?}");
+            if has_normal {
+                assert!((n.norm() - 1.0).abs() < 1e-12, "{what}");
+            } else {
+                assert_eq!(n, Vec2::zeros(), "{what}");
+                assert!(grad_h > 0.0, "{what}");
+            }
+        }
+    }
+
     /// On exactly mirror-symmetric particles (a 41 x 41 square of nodes k dx / 2, the square
     /// droplet's, and a lattice disc) the mirror image x -> -x of a particle gets the mirrored
     /// curvature: kappa equal and the normal mirrored, to round-off, for the paper's scheme
