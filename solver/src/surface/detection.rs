@@ -58,6 +58,11 @@ impl Default for DetectionSettings {
     }
 }
 
+/// A neighbour exactly on the edge of the scan region (|r_j - T| = h, or the diamond's
+/// |n . (r_j - T)| + |tau . (r_j - T)| = h) counts as inside: lattices put particles exactly
+/// there (the row and column of a re-entrant corner, test
+/// `a_neighbour_on_the_edge_of_the_scan_region_counts_as_inside`), and the factor keeps
+/// round-off from deciding them.
 const TIE: f64 = 1.0 + 1e-9;
 
 /// Classifies every particle; `moments` from [`super::moments::moments`].
@@ -317,6 +322,50 @@ mod tests {
             }
         }
         assert!(scan_alone_flags >= 1, "no particle tests the threshold");
+    }
+
+    /// A neighbour exactly on the edge of the scan region counts as inside (`TIE`): at the
+    /// re-entrant corner of an L (a 4 m square less its upper right quarter, dx = 0.25 m, every
+    /// coordinate exact in binary, symmetric about the diagonal) the corner particle's outward
+    /// normal is diagonal, its scan region is the square of side sqrt(2) h over the empty
+    /// quarter, and the particles of its own row and column lie exactly on two of its edges,
+    /// nothing inside. They keep it out of the surface, and the surface layer goes round the
+    /// corner through those neighbours. The corner's div r (1.7) passes Marrone's first test,
+    /// so the threshold is raised to 1.98 here to let the scan decide.
+    #[test]
+    fn a_neighbour_on_the_edge_of_the_scan_region_counts_as_inside() {
+        let dx = 0.25;
+        let mut p = Particles::new();
+        for x in lattice_block(Vec2::zeros(), Vec2::new(4.0, 4.0), dx) {
+            if !(x.x > 2.0 && x.y > 2.0) {
+                p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
+            }
+        }
+        let k = CubicSpline::new(1.5 * dx);
+        let mut list = NeighbourList::default();
+        CellList::new().build(&p.pos, 1.1 * k.support(), &mut list);
+        let mut m = Vec::new();
+        moments(&k, &p, &list, &mut m);
+        let settings = DetectionSettings {
+            div_r_fraction: 0.99,
+            ..Default::default()
+        };
+        let mut c = Vec::new();
+        detect(&k, &p, &list, &m, &settings, &mut c);
+        let at = |x: f64, y: f64| {
+            let found = p.pos.iter().position(|q| *q == Vec2::new(x, y));
+            found.expect("a node of the L")
+        };
+        let corner = at(1.875, 1.875);
+        assert_ne!(c[corner], SurfaceClass::Surface, "the re-entrant corner");
+        for (x, y) in [
+            (2.125, 1.875),
+            (2.375, 1.875),
+            (1.875, 2.125),
+            (1.875, 2.375),
+        ] {
+            assert_eq!(c[at(x, y)], SurfaceClass::Surface, "({x}, {y})");
+        }
     }
 
     #[test]
