@@ -368,6 +368,35 @@ mod tests {
         }
     }
 
+    /// Marrone's scan region beyond sqrt(2) h of the particle is the circle of radius h
+    /// around T = r_i + h n, not the diamond: a particle on a flat free top is surface, and one
+    /// more particle at r_i + (0.75, 1.45) h (1.63 h from r_i) takes it out of the surface.
+    /// The extra particle tilts the normal by 0.03 rad, and lies 0.90 h from T (inside the
+    /// circle) and at 1.22 h in the diamond's measure |n . (r_j - T)| + |tau . (r_j - T)|
+    /// (outside it).
+    #[test]
+    fn the_scan_region_is_a_circle_beyond_sqrt2_h() {
+        let dx = 0.1;
+        let h = 1.5 * dx;
+        let slab = lattice_block(Vec2::new(0.0, -1.0), Vec2::new(4.0, 0.0), dx);
+        let ri = Vec2::new(2.05, -0.05);
+        let i = slab
+            .iter()
+            .position(|x| (*x - ri).norm() < 1e-9)
+            .expect("a top node");
+        let normal = Vec2::new(0.0, 1.0);
+        for (extra, surface) in [(None, true), (Some(Vec2::new(0.75, 0.45)), false)] {
+            let mut points = slab.clone();
+            if let Some(d) = extra {
+                points.push(ri + (normal + d) * h);
+            }
+            let (p, c) = classify(&points, &[], dx);
+            let what = format!("extra particle at T + {extra:?} h: {:?}", c[i]);
+            assert_eq!(c[i] == SurfaceClass::Surface, surface, "{what}");
+            assert!((p.pos[i] - ri).norm() < 1e-9);
+        }
+    }
+
     #[test]
     fn rotated_square_flags_exactly_its_perimeter() {
         let dx = 0.1;
