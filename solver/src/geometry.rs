@@ -34,6 +34,19 @@ pub fn tank_walls(lo: Vec2, hi: Vec2, dx: f64, layers: usize, open_top: bool) ->
     outer.into_iter().filter(|p| !inside(p)).collect()
 }
 
+/// The n x n lattice nodes of spacing `dx` centred on the origin, row by row from the lower
+/// left, exactly mirror-symmetric in x and in y: each coordinate is the integer 2k - (n - 1)
+/// times dx / 2, and k (dx / 2) and -k (dx / 2) are exact negatives. (`i dx - (n - 1) dx / 2`
+/// rounds differently for i and n - 1 - i: a 10^-18 m asymmetry at 0.25 mm, which the paper's
+/// geometric scheme turned into a net momentum; stress-low-viscosity README.)
+pub fn centred_lattice_square(n: usize, dx: f64) -> Vec<Vec2> {
+    let (n, h) = (n as i64, 0.5 * dx);
+    (0..n)
+        .flat_map(|j| (0..n).map(move |i| (i, j)))
+        .map(|(i, j)| Vec2::new((2 * i - (n - 1)) as f64 * h, (2 * j - (n - 1)) as f64 * h))
+        .collect()
+}
+
 /// Lattice points (spacing `dx`, one point at `centre`) inside the disc of radius `radius`.
 pub fn lattice_disc(centre: Vec2, radius: f64, dx: f64) -> Vec<Vec2> {
     let n = (radius / dx).ceil() as i64 + 1;

@@ -151,18 +151,10 @@ pub(crate) fn scene_particles(p: &SquareDropletParams) -> f64 {
 pub fn droplet_points(p: &SquareDropletParams) -> Vec<Vec2> {
     match p.shape {
         Shape::Square => {
-            // Lattice nodes -L/2 ..= L/2 (the paper's 41 x 41 at L = 10 mm, dx = 0.25 mm), each
-            // coordinate an odd or even integer times dx / 2, so that the nodes are exactly
-            // mirror-symmetric in x and in y: k (dx / 2) and -k (dx / 2) are exact negatives.
-            // `i dx - (n - 1) dx / 2` rounds differently for i and n - 1 - i (a 10^-18 m
-            // asymmetry at 0.25 mm), which the paper's geometric scheme turned into a net
-            // momentum (stress-low-viscosity README).
-            let n = (p.length / p.dx).round() as i64 + 1;
-            let h = 0.5 * p.dx;
-            (0..n)
-                .flat_map(|j| (0..n).map(move |i| (i, j)))
-                .map(|(i, j)| Vec2::new((2 * i - (n - 1)) as f64 * h, (2 * j - (n - 1)) as f64 * h))
-                .collect()
+            // Lattice nodes -L/2 ..= L/2 (the paper's 41 x 41 at L = 10 mm, dx = 0.25 mm),
+            // exactly mirror-symmetric.
+            let n = (p.length / p.dx).round() as usize + 1;
+            meltsph::geometry::centred_lattice_square(n, p.dx)
         }
         Shape::Circle => meltsph::geometry::lattice_disc(Vec2::zeros(), p.radius, p.dx),
         Shape::Ellipse => {

@@ -875,7 +875,9 @@ mod tests {
     }
 
     use super::super::{DetectionSettings, SurfaceState};
-    use crate::geometry::{jittered_lattice_disc, lattice_block, lattice_disc, ring_disc};
+    use crate::geometry::{
+        centred_lattice_square, jittered_lattice_disc, lattice_block, lattice_disc, ring_disc,
+    };
     use crate::kernel::CubicSpline;
     use crate::neighbours::CellList;
 
@@ -1333,11 +1335,7 @@ mod tests {
     #[test]
     fn the_normal_floor_is_relative_to_h() {
         let dx = 1e-5;
-        let h = 0.5 * dx;
-        let lattice: Vec<Vec2> = (0..21i64)
-            .flat_map(|j| (0..21i64).map(move |i| (i, j)))
-            .map(|(i, j)| Vec2::new((2 * i - 20) as f64 * h, (2 * j - 20) as f64 * h))
-            .collect();
+        let lattice = centred_lattice_square(21, dx);
         let centre = 10 * 21 + 10;
         for (shift, has_normal) in [(1e-11, false), (1e-6, true)] {
             let mut points = lattice.clone();
@@ -1364,11 +1362,7 @@ mod tests {
     #[test]
     fn mirror_images_get_mirrored_curvatures() {
         let dx = 0.25e-3;
-        let h = 0.5 * dx;
-        let square: Vec<Vec2> = (0..41i64)
-            .flat_map(|j| (0..41i64).map(move |i| (i, j)))
-            .map(|(i, j)| Vec2::new((2 * i - 40) as f64 * h, (2 * j - 40) as f64 * h))
-            .collect();
+        let square = centred_lattice_square(41, dx);
         let disc = lattice_disc(Vec2::zeros(), 5.0e-3, dx);
         for (shape, points) in [("square", square), ("disc", disc)] {
             let s = Scene::new(&points, dx);

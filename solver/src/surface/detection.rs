@@ -218,6 +218,32 @@ mod tests {
             .collect()
     }
 
+    /// Fluid particles at `points` (volume dx^2), the cubic spline at h = `h_over_dx` dx, the
+    /// neighbour list with the simulation's skin (1.1 times the support), the moments and the
+    /// classes with `settings`.
+    struct Analysed {
+        p: Particles,
+        k: CubicSpline,
+        list: NeighbourList,
+        m: Vec<Moments>,
+        c: Vec<SurfaceClass>,
+    }
+
+    fn analyse(points: &[Vec2], dx: f64, h_over_dx: f64, settings: &DetectionSettings) -> Analysed {
+        let mut p = Particles::new();
+        for x in points {
+            p.push(Kind::Fluid, *x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
+        }
+        let k = CubicSpline::new(h_over_dx * dx);
+        let mut list = NeighbourList::default();
+        CellList::new().build(&p.pos, 1.1 * k.support(), &mut list);
+        let mut m = Vec::new();
+        moments(&k, &p, &list, &mut m);
+        let mut c = Vec::new();
+        detect(&k, &p, &list, &m, settings, &mut c);
+        Analysed { p, k, list, m, c }
+    }
+
     #[test]
     fn square_block_flags_exactly_its_perimeter() {
         let dx = 0.1;
@@ -256,17 +282,9 @@ mod tests {
     fn the_transitional_band_ends_at_the_kernel_support() {
         for (dx, h_over_dx) in [(0.1, 1.45), (0.25, 1.5)] {
             let (w, d) = (40.0 * dx, 20.0 * dx);
-            let mut p = Particles::new();
-            for x in lattice_block(Vec2::zeros(), Vec2::new(w, d), dx) {
-                p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
-            }
-            let k = CubicSpline::new(h_over_dx * dx);
-            let mut list = NeighbourList::default();
-            CellList::new().build(&p.pos, 1.1 * k.support(), &mut list);
-            let mut m = Vec::new();
-            moments(&k, &p, &list, &mut m);
-            let mut c = Vec::new();
-            detect(&k, &p, &list, &m, &DetectionSettings::default(), &mut c);
+            let points = lattice_block(Vec2::zeros(), Vec2::new(w, d), dx);
+            let Analysed { p, c, .. } =
+                analyse(&points, dx, h_over_dx, &DetectionSettings::default());
             let mut checked = 0;
             for (i, x) in p.pos.iter().enumerate() {
                 let rows_below_top = ((d - 0.5 * dx - x.y) / dx).round() as i64;
@@ -295,18 +313,9 @@ mod tests {
     #[test]
     fn the_div_r_threshold_keeps_a_full_support_out_of_the_surface() {
         let dx = 0.1;
-        let mut p = Particles::new();
-        for x in jittered_lattice_disc(Vec2::zeros(), 1.5, dx, 0.5 * dx) {
-            p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
-        }
-        let k = CubicSpline::new(1.5 * dx);
-        let mut list = NeighbourList::default();
-        CellList::new().build(&p.pos, 1.1 * k.support(), &mut list);
-        let mut m = Vec::new();
-        moments(&k, &p, &list, &mut m);
+        let points = jittered_lattice_disc(Vec2::zeros(), 1.5, dx, 0.5 * dx);
         let settings = DetectionSettings::default();
-        let mut c = Vec::new();
-        detect(&k, &p, &list, &m, &settings, &mut c);
+        let Analysed { p, k, list, m, c } = analyse(&points, dx, 1.5, &settings);
         let threshold = settings.div_r_fraction * DIM;
         let support2 = k.support() * k.support();
         let mut scan_alone_flags = 0;
@@ -335,23 +344,15 @@ mod tests {
     #[test]
     fn a_neighbour_on_the_edge_of_the_scan_region_counts_as_inside() {
         let dx = 0.25;
-        let mut p = Particles::new();
-        for x in lattice_block(Vec2::zeros(), Vec2::new(4.0, 4.0), dx) {
-            if !(x.x > 2.0 && x.y > 2.0) {
-                p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
-            }
-        }
-        let k = CubicSpline::new(1.5 * dx);
-        let mut list = NeighbourList::default();
-        CellList::new().build(&p.pos, 1.1 * k.support(), &mut list);
-        let mut m = Vec::new();
-        moments(&k, &p, &list, &mut m);
+        let points: Vec<Vec2> = lattice_block(Vec2::zeros(), Vec2::new(4.0, 4.0), dx)
+            .into_iter()
+            .filter(|x| !(x.x > 2.0 && x.y > 2.0))
+            .collect();
         let settings = DetectionSettings {
             div_r_fraction: 0.99,
             ..Default::default()
         };
-        let mut c = Vec::new();
-        detect(&k, &p, &list, &m, &settings, &mut c);
+        let Analysed { p, c, .. } = analyse(&points, dx, 1.5, &settings);
         let at = |x: f64, y: f64| {
             let found = p.pos.iter().position(|q| *q == Vec2::new(x, y));
             found.expect("a node of the L")
