@@ -559,4 +559,92 @@ mod tests {
             }
         }
     }
+
+    /// The round-off floor of the normal, |L grad c| h <= 1e-6, is dimensionless and sits
+    /// where it says. Two filaments cross at 60 degrees (particles 0.7 dx apart along each,
+    /// h = 1.5 dx): the crossing particle's support is not nearly empty (lambda_min 0.33,
+    /// div r 1.30, a candidate), and the two 120-degree gaps between the filaments leave the
+    /// scan region empty in their direction. Exactly at the crossing its colour gradient
+    /// cancels to round-off (|L grad c| h ~ 3e-17) and it is not surface; moved by eps dx
+    /// along a gap's bisector it gets |L grad c| h = 3.2 eps pointing into the gap, so it is
+    /// not surface at eps = 1e-8 (30 times below the floor) and is surface at eps = 1e-5 (30
+    /// times above), at dx = 1 um and at 1 mm alike.
+    #[test]
+    fn the_round_off_floor_of_the_normal_is_a_dimensionless_1e6() {
+        let gap = 120f64.to_radians();
+        let arm = 60f64.to_radians();
+        for dx in [1e-6, 1e-3] {
+            for (eps, surface) in [(0.0, false), (1e-8, false), (1e-5, true)] {
+                let mut points = vec![Vec2::new(gap.cos(), gap.sin()) * (eps * dx)];
+                for k in 1..=8 {
+                    let r = k as f64 * 0.7 * dx;
+                    for d in [Vec2::new(1.0, 0.0), Vec2::new(arm.cos(), arm.sin())] {
+                        points.push(d * r);
+                        points.push(-d * r);
+                    }
+                }
+                let settings = DetectionSettings::default();
+                let Analysed { m, c, k, .. } = analyse(&points, dx, 1.5, &settings);
+                assert!(m[0].div_r() < settings.div_r_fraction * DIM);
+                assert!(m[0].lambda_min() > settings.isolated_lambda);
+                let nu_h = (m[0].correction_matrix() * m[0].grad_c).norm() * k.h();
+                let what = format!(
+                    "dx = {dx}, eps = {eps}: |L grad c| h = {nu_h:.2e}, {:?}",
+                    c[0]
+                );
+                assert_eq!(c[0] == SurfaceClass::Surface, surface, "{what}");
+            }
+        }
+    }
+
+    /// A particle coincident with another (two particles at one point, as a collision or a
+    /// failed barrier can leave them) does not hide the free surface: the scan skips a
+    /// neighbour at zero distance, so on a flat free top both copies of a top particle stay
+    /// surface. Counted, the copy would sit on the scan region's edge (r_j - T = -h n) and
+    /// take them out of it.
+    #[test]
+    fn a_coincident_particle_does_not_hide_the_surface() {
+        let dx = 0.25;
+        let mut points = lattice_block(Vec2::zeros(), Vec2::new(4.0, 2.0), dx);
+        let top = Vec2::new(2.125, 1.875);
+        let i = points.iter().position(|x| *x == top).expect("a top node");
+        points.push(top);
+        let copy = points.len() - 1;
+        let Analysed { c, .. } = analyse(&points, dx, 1.5, &DetectionSettings::default());
+        assert_eq!(c[i], SurfaceClass::Surface, "the top particle");
+        assert_eq!(c[copy], SurfaceClass::Surface, "its copy");
+    }
+
+    /// A neighbour exactly on the circle of the scan region beyond sqrt(2) h counts as inside
+    /// (`TIE`), and one a relative 1e-6 beyond it does not. On a flat top (dx = 0.25 m,
+    /// h = 0.375 m, every coordinate exact in binary) two particles at r_i + (+-h, h), mirror
+    /// images about the top particle's column, lie at exactly sqrt(2) h from it (so the
+    /// circle decides) and at exactly h from T = r_i + h n: they take the top particle out of
+    /// the surface; moved out to r_i + (+-h, h) (1 + 1e-6) they leave it surface.
+    #[test]
+    fn a_neighbour_on_the_scan_circle_counts_as_inside() {
+        let dx = 0.25;
+        let h = 1.5 * dx;
+        let slab = lattice_block(Vec2::new(0.0, -2.0), Vec2::new(4.0, 0.0), dx);
+        let ri = Vec2::new(2.125, -0.125);
+        let i = slab.iter().position(|x| *x == ri).expect("a top node");
+        for (scale, surface) in [(1.0, false), (1.0 + 1e-6, true)] {
+            let mut points = slab.clone();
+            for side in [-1.0, 1.0] {
+                points.push(ri + Vec2::new(side * h, h) * scale);
+            }
+            let Analysed { p, c, .. } = analyse(&points, dx, 1.5, &DetectionSettings::default());
+            let rj = p.pos[p.len() - 1];
+            if scale == 1.0 {
+                assert_eq!((rj - ri).norm_squared(), 2.0 * h * h, "exactly sqrt(2) h");
+                assert_eq!((rj - ri - Vec2::new(0.0, h)).norm(), h, "exactly h from T");
+            }
+            assert_eq!(
+                c[i] == SurfaceClass::Surface,
+                surface,
+                "scale {scale}: {:?}",
+                c[i]
+            );
+        }
+    }
 }
