@@ -261,12 +261,25 @@ pub fn read_points(path: &Path) -> anyhow::Result<Vec<Point>> {
 fn groups(points: &[Point]) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     for p in points {
-        let g = p.line.split_once('/').map_or("", |(_, g)| g).to_string();
+        let g = group_of(&p.line).to_string();
         if !out.contains(&g) {
             out.push(g);
         }
     }
     out
+}
+
+/// The plot group of a line: what follows its `/` (circle-curvature's shapes); for a line
+/// without one, `shifting` for the shifting variants of a scheme (`SCHEME-shifting`,
+/// `SCHEME-shifting-half`, `SCHEME-shifting-double`: square-droplet's), so that the schemes and
+/// the shifting variants each get a chart a reader can tell the lines apart on; else the
+/// unnamed group.
+fn group_of(line: &str) -> &str {
+    match line.split_once('/') {
+        Some((_, g)) => g,
+        None if line.contains("-shifting") => "shifting",
+        None => "",
+    }
 }
 
 /// The file names of a case's plots, for each group (error against cost, error against
@@ -308,7 +321,7 @@ pub fn plot_case(dir: &Path, case: &str, points: &[Point]) -> anyhow::Result<Vec
     for (group, files) in plot_files(case, &pts) {
         let in_group: Vec<Point> = pts
             .iter()
-            .filter(|p| p.line.split_once('/').map_or("", |(_, g)| g) == group)
+            .filter(|p| group_of(&p.line) == group)
             .cloned()
             .collect();
         let title = if group.is_empty() {
@@ -780,27 +793,32 @@ mod tests {
         assert!(pts[1].cost_s.is_nan());
     }
 
+    /// A square-droplet point of line (and variant) `line` at spacing `dx`.
+    fn droplet_point(line: &str, dx: f64, error: f64, cost_s: f64) -> Point {
+        Point {
+            case: "square-droplet".into(),
+            line: line.into(),
+            variant: line.into(),
+            profile: "quick".into(),
+            label: format!("dx={dx}"),
+            x_name: "dx".into(),
+            x_unit: "m".into(),
+            x: dx,
+            error_metric: "pressure_error".into(),
+            error_unit: "1".into(),
+            error,
+            cost_metric: "wall_time_s".into(),
+            cost_s,
+        }
+    }
+
     #[test]
     fn csv_round_trip_and_plots() {
         let dir = tempfile::tempdir().unwrap();
         let mut pts = Vec::new();
         for (line, c) in [("kgc", 1.0), ("plain", 3.0)] {
             for dx in [0.004, 0.002, 0.001] {
-                pts.push(Point {
-                    case: "square-droplet".into(),
-                    line: line.into(),
-                    variant: line.into(),
-                    profile: "quick".into(),
-                    label: format!("dx={dx}"),
-                    x_name: "dx".into(),
-                    x_unit: "m".into(),
-                    x: dx,
-                    error_metric: "pressure_error".into(),
-                    error_unit: "1".into(),
-                    error: c * dx,
-                    cost_metric: "wall_time_s".into(),
-                    cost_s: 1e-6 / (dx * dx),
-                });
+                pts.push(droplet_point(line, dx, c * dx, 1e-6 / (dx * dx)));
             }
         }
         let path = dir.path().join("c.csv");
@@ -862,5 +880,33 @@ mod tests {
                 .collect();
             assert!((observed_order(&lp).unwrap() - 2.0).abs() < 1e-12, "{line}");
         }
+    }
+
+    #[test]
+    fn shifting_variants_get_their_own_pair_of_plots() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut pts = Vec::new();
+        for line in [
+            "geometric",
+            "geometric-shifting",
+            "geometric-fit-shifting-half",
+        ] {
+            for dx in [0.001, 0.0005] {
+                pts.push(droplet_point(line, dx, dx, 1e-6 / dx));
+            }
+        }
+        assert_eq!(group_of("geometric"), "");
+        assert_eq!(group_of("geometric-fit-shifting-double"), "shifting");
+        assert_eq!(group_of("geometric/lattice"), "lattice");
+        let files = plot_case(dir.path(), "square-droplet", &pts).unwrap();
+        assert_eq!(
+            files,
+            [
+                "square-droplet_error_vs_cost.png",
+                "square-droplet_error_vs_dx.png",
+                "square-droplet_error_vs_cost_shifting.png",
+                "square-droplet_error_vs_dx_shifting.png",
+            ]
+        );
     }
 }
