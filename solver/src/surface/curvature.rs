@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use super::detection::SurfaceClass;
 use super::moments::Moments;
-use super::sides::{sides, tangent};
+use super::sides::{SAME_FACE_MIN, sides, tangent};
 use crate::DIM;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
@@ -356,7 +356,7 @@ pub fn geometric(i: usize, input: &SurfaceInputs<'_>, radius: f64) -> Curvature 
         &input.particles.pos,
         input.neighbours,
         input.class,
-        n,
+        input.normal,
         radius,
     );
     if !s.complete() {
@@ -587,18 +587,6 @@ fn ccsf<K: SphKernel>(
 /// a stencil that would be larger keeps the first ones found, in the fixed gather order).
 pub const FIT_STENCIL_MAX: usize = 128;
 
-/// The least n_i . n_j (unit Eq. 8 normals) for which surface particle j counts as on the
-/// same face as i in a `geometric-fit` stencil. The face test is n_i . n_j > 0 (the other face
-/// of a thin film has n_j = -n_i); a margin of 1e-9 instead of 0 keeps round-off from deciding
-/// it for normals that are perpendicular in exact arithmetic, which a lattice makes exactly:
-/// on the square droplet's edge, the particle three spacings from a corner has an x-symmetric
-/// neighbourhood (its normal's x component is 0 to round-off), and with the bare sign a
-/// particle of the adjacent edge and its mirror image took it into their stencils differently
-/// (a 15 % difference of curvature between mirror images, and a net force on a symmetric
-/// droplet). On a surface off the lattice an n_i . n_j within 1e-9 of 0 is as rare as any
-/// other value, so the margin changes nothing there.
-pub const FIT_SAME_FACE_MIN: f64 = 1e-9;
-
 /// The resolved constants of `geometric-fit` (lengths in m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitSettings {
@@ -626,7 +614,7 @@ impl FitSettings {
 
 /// The stencil of `geometric-fit` at particle i: the surface particles j != i within
 /// `fit.radius` of r_i whose Eq. (8) normal is on the same side as n_i (n_i . n_j >
-/// [`FIT_SAME_FACE_MIN`]: the other face of a thin film is left out). Within the kernel support they come from i's
+/// [`SAME_FACE_MIN`]: the other face of a thin film is left out). Within the kernel support they come from i's
 /// neighbour list; beyond it, along the surface: the surface neighbours (within 2h) of
 /// particles already in the stencil, breadth first, until no new one is found. Writes the
 /// indices into `buf` in that fixed order and returns how many; no heap allocation.
@@ -644,7 +632,7 @@ pub fn fit_stencil(
     let usable = |j: usize| {
         j != i
             && input.class[j] == SurfaceClass::Surface
-            && input.normal[j].dot(&ni) > FIT_SAME_FACE_MIN
+            && input.normal[j].dot(&ni) > SAME_FACE_MIN
     };
     let mut count = 0;
     for &j in input.neighbours.of(i) {
@@ -1191,6 +1179,39 @@ mod tests {
         }
     }
 
+    /// A flat film two and three particles thick (dx = 0.1 m, h = 1.5 dx, 4 m long): its
+    /// faces are within the stencil radius 2h of each other, and the particles of the other
+    /// face (the opposite Eq. 8 normal) must not enter the side points of Eqs. (22)-(23)
+    /// (issue 17). Away from the film's ends both faces are flat: the geometric scheme and
+    /// geometric-fit give zero curvature and the Eq. (8) normal. With the other face taken as
+    /// side points the geometric scheme gave the two-particle film's faces kappa = 4 1/m (kappa dx = 0.4).
+    #[test]
+    fn a_thin_film_has_flat_faces() {
+        let dx = 0.1;
+        for layers in [2.0, 3.0] {
+            let s = Scene::new(
+                &lattice_block(Vec2::zeros(), Vec2::new(4.0, layers * dx), dx),
+                dx,
+            );
+            for scheme in [CurvatureScheme::Geometric, CurvatureScheme::GeometricFit] {
+                let c = s.eval(scheme, &CurvatureOptions::default());
+                let mut faces = 0;
+                for i in s.surface() {
+                    let x = s.p.pos[i];
+                    if x.x < 0.5 || x.x > 3.5 {
+                        continue;
+                    }
+                    faces += 1;
+                    let what = format!("{} film of {layers} layers, {x:?}", scheme.name());
+                    assert!(c[i].kappa.abs() * dx < 1e-9, "{what}: kappa {}", c[i].kappa);
+                    let n = if x.y > 0.5 * layers * dx { -1.0 } else { 1.0 };
+                    assert!((c[i].normal - Vec2::new(0.0, n)).norm() < 1e-9, "{what}");
+                }
+                assert_eq!(faces, 2 * 30, "{} film of {layers} layers", scheme.name());
+            }
+        }
+    }
+
     #[test]
     fn kgc_falls_back_to_the_plain_gradient_when_the_safeguard_trips() {
         // A pair: A is rank one (det 0), so L = I and Eq. (19) is the filtered sum with the
@@ -1357,7 +1378,7 @@ mod tests {
     /// droplet's, and a lattice disc) the mirror image x -> -x of a particle gets the mirrored
     /// curvature: kappa equal and the normal mirrored, to round-off, for the paper's scheme
     /// and for `geometric-fit`. With the bare sign n_i . n_j > 0 as the stencil's face test
-    /// (no [`FIT_SAME_FACE_MIN`]), `geometric-fit` gave four particles on the square's edges
+    /// (no [`SAME_FACE_MIN`]), `geometric-fit` gave four particles on the square's edges
     /// three spacings from a corner a curvature 15 % from their mirror images'.
     #[test]
     fn mirror_images_get_mirrored_curvatures() {

@@ -279,7 +279,7 @@ fn interpolation(input: &SurfaceInputs<'_>, t: &[f64], i: usize, radius: f64) ->
         &p.pos,
         input.neighbours,
         input.class,
-        n,
+        input.normal,
         radius,
         |j, first| {
             let a = &mut acc[usize::from(!first)];
@@ -330,7 +330,7 @@ fn fit<K: SphKernel>(
         &p.pos,
         input.neighbours,
         input.class,
-        n,
+        input.normal,
         radius,
         |j, _| {
             let d = p.pos[j] - ri;
@@ -499,6 +499,40 @@ mod tests {
             (mkc - 0.984).abs() < 2e-3,
             "modified kernel correction {mkc}"
         );
+    }
+
+    /// Eq. (33) on a film two and three particles thick (dx = 1 um) with T = T0 + k x: both
+    /// faces are within 2h of each other, and the side points of the other face (the opposite
+    /// Eq. 8 normal) must not enter (issue 17). The interpolation and its fit then give k along
+    /// the film on both faces, and no component across it. Taking the other face as side points
+    /// gave the interpolation 0.9 k on the two-particle film's faces.
+    #[test]
+    fn a_thin_film_has_the_gradient_along_it() {
+        let dx = 1.0e-6;
+        for layers in [2.0, 3.0] {
+            let pts = lattice_block(Vec2::zeros(), Vec2::new(60.0 * dx, layers * dx), dx);
+            let s = scene(&pts, dx);
+            let k = -2.0e7;
+            let t: Vec<f64> = s.p.pos.iter().map(|x| 3000.0 + k * x.x).collect();
+            let faces: Vec<usize> = (0..s.p.len())
+                .filter(|&i| {
+                    let x = s.p.pos[i];
+                    s.state.class[i] == SurfaceClass::Surface && x.x > 10.0 * dx && x.x < 50.0 * dx
+                })
+                .collect();
+            assert_eq!(faces.len(), 2 * 40, "{layers} layers");
+            for scheme in [
+                GradientScheme::Interpolation,
+                GradientScheme::InterpolationFit,
+            ] {
+                let g = gradient(&s, scheme, &t);
+                for &i in &faces {
+                    let what = format!("{} on {layers} layers at {:?}", scheme.name(), s.p.pos[i]);
+                    assert!((g[i].x / k - 1.0).abs() < 1e-9, "{what}: {:?}", g[i] / k);
+                    assert!((g[i].y / k).abs() < 1e-9, "{what}: {:?}", g[i] / k);
+                }
+            }
+        }
     }
 
     #[test]

@@ -80,7 +80,7 @@ fn layer_delta(i: usize, input: &SurfaceInputs<'_>, radius: f64) -> f64 {
         &p.pos,
         input.neighbours,
         input.class,
-        input.normal[i],
+        input.normal,
         radius,
         |j, first| {
             let d = (p.pos[j] - p.pos[i]).norm();
