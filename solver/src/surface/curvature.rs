@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use super::detection::SurfaceClass;
 use super::moments::Moments;
-use super::sides::{SAME_FACE_MIN, sides, tangent};
+use super::sides::{same_face, sides, tangent};
 use crate::DIM;
 use crate::kernel::SphKernel;
 use crate::neighbours::NeighbourList;
@@ -613,8 +613,8 @@ impl FitSettings {
 }
 
 /// The stencil of `geometric-fit` at particle i: the surface particles j != i within
-/// `fit.radius` of r_i whose Eq. (8) normal is on the same side as n_i (n_i . n_j >
-/// [`SAME_FACE_MIN`]: the other face of a thin film is left out). Within the kernel support they come from i's
+/// `fit.radius` of r_i whose Eq. (8) normal is on the same side as n_i ([`same_face`]: the
+/// other face of a thin film is left out). Within the kernel support they come from i's
 /// neighbour list; beyond it, along the surface: the surface neighbours (within 2h) of
 /// particles already in the stencil, breadth first, until no new one is found. Writes the
 /// indices into `buf` in that fixed order and returns how many; no heap allocation.
@@ -630,9 +630,7 @@ pub fn fit_stencil(
     let r2 = fit.radius * fit.radius;
     let hop2 = r2.min(fit.support * fit.support);
     let usable = |j: usize| {
-        j != i
-            && input.class[j] == SurfaceClass::Surface
-            && input.normal[j].dot(&ni) > SAME_FACE_MIN
+        j != i && input.class[j] == SurfaceClass::Surface && same_face(ni, input.normal[j])
     };
     let mut count = 0;
     for &j in input.neighbours.of(i) {
@@ -1378,8 +1376,9 @@ mod tests {
     /// droplet's, and a lattice disc) the mirror image x -> -x of a particle gets the mirrored
     /// curvature: kappa equal and the normal mirrored, to round-off, for the paper's scheme
     /// and for `geometric-fit`. With the bare sign n_i . n_j > 0 as the stencil's face test
-    /// (no [`SAME_FACE_MIN`]), `geometric-fit` gave four particles on the square's edges
-    /// three spacings from a corner a curvature 15 % from their mirror images'.
+    /// (without the margin of `sides::SAME_FACE_MIN`), `geometric-fit` gave four particles on
+    /// the square's edges three spacings from a corner a curvature 15 % from their mirror
+    /// images'.
     #[test]
     fn mirror_images_get_mirrored_curvatures() {
         let dx = 0.25e-3;

@@ -69,6 +69,13 @@ pub fn tangent(n: Vec2) -> Vec2 {
 /// other value, so the margin changes nothing there.
 pub const SAME_FACE_MIN: f64 = 1e-9;
 
+/// Whether unit Eq. (8) normals `ni` and `nj` are on the same face: n_i . n_j >
+/// [`SAME_FACE_MIN`] (the face test of Eq. 22's sides and of `geometric-fit`'s stencil).
+#[inline]
+pub fn same_face(ni: Vec2, nj: Vec2) -> bool {
+    ni.dot(&nj) > SAME_FACE_MIN
+}
+
 /// A surface neighbour with |n_i^T . r_ji| <= `SIDE_TIE` |r_ji| lies on i's normal line and is
 /// on neither side of Eq. (22) (module doc): a relative 1e-9, far above the round-off of a
 /// symmetric scene and far below any tangential offset of a neighbour off the line.
@@ -93,7 +100,7 @@ pub fn for_each_side(
     let r2 = radius * radius;
     for &j in neighbours.of(i) {
         let j = j as usize;
-        if class[j] != SurfaceClass::Surface || normals[j].dot(&ni) <= SAME_FACE_MIN {
+        if class[j] != SurfaceClass::Surface || !same_face(ni, normals[j]) {
             continue;
         }
         let d = pos[j] - ri;
@@ -120,9 +127,6 @@ pub fn sides(
     radius: f64,
 ) -> Sides {
     let mut s = Sides::default();
-    if normals[i] == Vec2::zeros() {
-        return s;
-    }
     for_each_side(i, pos, neighbours, class, normals, radius, |j, first| {
         if first {
             s.p1 += pos[j];
@@ -157,11 +161,6 @@ mod tests {
         (pos, class, list)
     }
 
-    /// Every particle with the normal `n`.
-    fn all(n: Vec2, count: usize) -> Vec<Vec2> {
-        vec![n; count]
-    }
-
     /// The (j, side) pairs `for_each_side` visits, sorted.
     fn visits(
         i: usize,
@@ -190,7 +189,7 @@ mod tests {
         let (pos, class, list) = row();
         let i = 3; // at the origin
         let n = Vec2::new(0.0, -1.0); // inward: the liquid is below
-        let down = all(n, pos.len());
+        let down = vec![n; pos.len()];
         // Radius 2.5: x = +1, +2 on the tangent's side (F1), x = -1, -2 on the other; the inner
         // particle below and the surface particles at |x| = 3 are left out.
         let s = sides(i, &pos, &list, &class, &down, 2.5);
@@ -203,7 +202,7 @@ mod tests {
         assert_eq!((s.n1, s.n2), (1, 1));
         assert_eq!((s.p1, s.p2), (Vec2::new(1.0, 0.0), Vec2::new(-1.0, 0.0)));
         // The opposite normal swaps the sides.
-        let s = sides(i, &pos, &list, &class, &all(-n, pos.len()), 2.5);
+        let s = sides(i, &pos, &list, &class, &vec![-n; pos.len()], 2.5);
         assert_eq!((s.p1, s.p2), (Vec2::new(-1.5, 0.0), Vec2::new(1.5, 0.0)));
         // At the end of the row one side is empty; without a normal both are.
         let s = sides(0, &pos, &list, &class, &down, 2.5);
@@ -223,7 +222,7 @@ mod tests {
     #[test]
     fn for_each_side_visits_each_surface_neighbour_once() {
         let (pos, class, list) = row();
-        let down = all(Vec2::new(0.0, -1.0), pos.len());
+        let down = vec![Vec2::new(0.0, -1.0); pos.len()];
         assert_eq!(
             visits(3, &pos, &list, &class, &down, 3.5),
             [
@@ -249,8 +248,8 @@ mod tests {
         let class = vec![SurfaceClass::Surface; pos.len()];
         let mut list = NeighbourList::default();
         CellList::new().build(&pos, 3.5, &mut list);
-        let mut normals = all(Vec2::new(0.0, -1.0), 7);
-        normals.extend(all(Vec2::new(0.0, 1.0), 7));
+        let mut normals = vec![Vec2::new(0.0, -1.0); 7];
+        normals.extend(vec![Vec2::new(0.0, 1.0); 7]);
         let s = sides(3, &pos, &list, &class, &normals, 2.5);
         assert_eq!((s.n1, s.n2), (2, 2));
         assert_eq!((s.p1, s.p2), (Vec2::new(1.5, 0.0), Vec2::new(-1.5, 0.0)));
@@ -290,7 +289,7 @@ mod tests {
         ] {
             pos[7] = Vec2::new(tilt, -1.0);
             CellList::new().build(&pos, 3.5, &mut list);
-            let down = all(Vec2::new(0.0, -1.0), pos.len());
+            let down = vec![Vec2::new(0.0, -1.0); pos.len()];
             let seen = visits(3, &pos, &list, &class, &down, 2.5);
             let side = seen.iter().find(|v| v.0 == 7).map(|v| v.1);
             assert_eq!(side, expect, "x offset {tilt}: {seen:?}");
