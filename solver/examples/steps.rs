@@ -5,15 +5,18 @@
 //! cargo run --release -p meltsph --example steps -- dam-break 20000 50
 //! cargo run --release -p meltsph --example steps -- droplet 20000 50
 //! cargo run --release -p meltsph --example steps -- dam-break 20000 50 0.1 monitors-off
-//! cargo run --release -p meltsph --example steps -- dam-break 100000 200 0.1 monitors-on 1500 10
+//! cargo run --release -p meltsph --example steps -- dam-break 100000 200 0.1 monitors-off 1500 10
 //! ```
 //!
 //! The optional fourth argument is the neighbour skin; a fifth, `monitors-off`, switches the
 //! domain, time-step and wall-penetration monitors off (to price them; any other word keeps
-//! them); a sixth is a number of untimed steps first (a developed flow, which rebuilds its
-//! lists every few steps and whose particles are no longer on a lattice, against the first
-//! steps from rest), and a seventh the re-ordering period in rebuilds
-//! (`NeighbourSettings::reorder_every`). The phase times are those of the timed steps.
+//! them). At 10^5 particles the wall-penetration monitor stops the dam break at step 860: the
+//! column's corner particle is pushed into the left wall (this scene's c0 = 20 m/s is 3 times its
+//! surge speed sqrt(2 g 2a) = 6.3 m/s, against 8 times in the harness's `dam-break`). A sixth
+//! argument is a number of untimed steps first (a developed flow, which rebuilds its lists every
+//! few steps and whose particles are no longer on a lattice, against the first steps from rest),
+//! and a seventh the re-ordering period in rebuilds (`NeighbourSettings::reorder_every`). The
+//! phase times are those of the timed steps.
 
 use meltsph::geometry::{lattice_block, lattice_disc, tank_walls};
 use meltsph::physics::{DensityDiffusion, Viscosity};
