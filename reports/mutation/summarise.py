@@ -17,7 +17,14 @@ next to this script:
 - earlier_missed.csv: that sample's missed mutants (listed in missed.csv while its rows count),
   with `retested_as`, the mutant's current name when a later run re-tested it (its line moved):
   that outcome replaces the sample's "missed";
-- runs.csv: commit,cargo_mutants,start,end: every run merged so far.
+- runs.csv: commit,cargo_mutants,start,end: every run merged so far;
+- moved.csv: mutant,now,reason: a mutant whose name changed since its outcome was recorded (the
+  code above it moved, so its line did) is re-tested under its current name `now`, whose outcome
+  then replaces the old one; `now` empty: the mutated code no longer exists, and the old outcome
+  is dropped.
+A run that tested every mutant its `--list` makes of a file (not a sample, not `--re`) replaces
+all earlier outcomes of that file, so that names of an earlier version of the file (lines that
+have moved, code that is gone) do not count twice.
 With no DIR it only rewrites the summary from the committed record. Writes, next to this script:
 - summary.csv: file,mutants,caught,missed,unviable,timeout (one row per mutated file, then total);
 - missed.csv: file,line,mutant,equivalent,reason: every missed mutant (cargo-mutants' name,
@@ -93,6 +100,7 @@ def load(dirs):
                         counts[file] = counts.get(file, 0) + 1
             for file, n in counts.items():
                 in_file[file] = (n, short)
+        tested = []
         for o in data["outcomes"]:
             scenario = o["scenario"]
             if not isinstance(scenario, dict) or "Mutant" not in scenario:
@@ -102,8 +110,32 @@ def load(dirs):
                 continue
             m = scenario["Mutant"]
             # The name is "FILE:LINE:COLUMN: what the mutant does", unique in a run.
-            outcomes[m["name"]] = (m["file"], m["span"]["start"]["line"], m["name"], status, short)
+            tested.append((m["file"], m["span"]["start"]["line"], m["name"], status, short))
+        # Files this run tested whole: every mutant of its list, in a run that was neither a
+        # sample nor restricted by --re.
+        whole = set()
+        if os.path.exists(list_file) and "sample:" not in commit and "only:" not in commit:
+            per = {}
+            for t in tested:
+                per[t[0]] = per.get(t[0], 0) + 1
+            whole = {f for f, n in per.items() if in_file.get(f, (None,))[0] == n}
+        for name in [k for k, v in outcomes.items() if v[0] in whole]:
+            del outcomes[name]
+        for t in tested:
+            outcomes[t[2]] = t
     return outcomes, in_file, runs
+
+
+def apply_moves(outcomes):
+    """Drops the outcomes that moved.csv says are superseded: re-tested under their current
+    name, or of code that no longer exists. Returns the rows applied."""
+    applied = []
+    for r in read_csv("moved.csv"):
+        old, now = r["mutant"], r["now"]
+        if old in outcomes and (not now or now in outcomes):
+            del outcomes[old]
+            applied.append(r)
+    return applied
 
 
 def load_reasons(name):
@@ -115,6 +147,7 @@ def main(dirs):
         print(__doc__, file=sys.stderr)
         return 2
     outcomes, in_file, runs = load(dirs)
+    apply_moves(outcomes)
     write_csv(
         "outcomes.csv",
         ["mutant", "file", "line", "outcome", "commit"],

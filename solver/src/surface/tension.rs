@@ -192,6 +192,7 @@ mod tests {
     use crate::particles::Particles;
     use crate::surface::SurfaceState;
     use crate::surface::detection::DetectionSettings;
+    use crate::surface::moments::Moments;
 
     /// Sum of delta V over a column of a flat slab, per unit width: 1 for a delta function.
     #[test]
@@ -244,5 +245,102 @@ mod tests {
         assert_eq!(boundary_curvature(-1.5, 0.5), -1.5);
         assert_eq!(boundary_curvature(-0.3, 2.0), -0.3);
         assert!((boundary_curvature(-0.2, 2.0) + 1.0 / 3.0).abs() < 1e-15);
+        // The rule is strict: at 1 + kappa d = 0.5 exactly the centres' curvature is kept.
+        assert_eq!(boundary_curvature(-0.25, 2.0), -0.25);
+    }
+
+    /// Particles, a neighbour list and classes for a hand-placed band: `points` with their
+    /// classes; every particle's Eq. (8) normal zero (the band does not read it).
+    fn band_scene(
+        points: &[(Vec2, SurfaceClass)],
+        k: &CubicSpline,
+    ) -> (Particles, NeighbourList, Vec<SurfaceClass>) {
+        let mut p = Particles::new();
+        for (x, _) in points {
+            p.push(Kind::Fluid, *x, Vec2::zeros(), 1000.0, 1e-7);
+        }
+        let mut list = NeighbourList::default();
+        CellList::new().build(&p.pos, k.support(), &mut list);
+        (p, list, points.iter().map(|(_, c)| *c).collect())
+    }
+
+    /// The band's Shepard mean (`extend_to_band`): a transitional particle takes
+    /// sum_j W_ij kappa_j / sum_j W_ij of its surface neighbours within the support, and the
+    /// normalised weighted sum of their normals; surface and inner particles keep theirs; a
+    /// surface neighbour beyond the support does not count. Where one surface neighbour on each
+    /// face of a film sits at the same distance, their normals cancel, and the band gives that
+    /// particle no curvature (not the NaN normal of a normalised zero vector).
+    #[test]
+    fn the_band_is_the_shepard_mean_of_the_surface_neighbours() {
+        let dx = 1e-5;
+        let k = CubicSpline::new(1.5 * dx);
+        let (s, t, inner) = (
+            SurfaceClass::Surface,
+            SurfaceClass::Transitional,
+            SurfaceClass::Inner,
+        );
+        let n_a = Vec2::new(0.0, -1.0);
+        let n_c = Vec2::new(0.6, -0.8);
+        let points = [
+            (Vec2::zeros(), t),
+            (Vec2::new(0.0, 1.2 * dx), s),
+            (Vec2::new(0.9 * dx, 1.5 * dx), s),
+            // Beyond the support (3 dx) of particle 0, within that of particle 1.
+            (Vec2::new(0.0, 3.1 * dx), s),
+            (Vec2::new(-dx, 0.0), inner),
+        ];
+        let (p, list, class) = band_scene(&points, &k);
+        let normals = vec![Vec2::zeros(); p.len()];
+        let moments = vec![Moments::default(); p.len()];
+        let input = SurfaceInputs {
+            particles: &p,
+            neighbours: &list,
+            moments: &moments,
+            class: &class,
+            normal: &normals,
+        };
+        let own = |kappa: f64, normal: Vec2| Curvature { kappa, normal };
+        let start = vec![
+            own(-7.0, Vec2::new(1.0, 0.0)),
+            own(300.0, n_a),
+            own(500.0, n_c),
+            own(1e6, Vec2::new(0.0, 1.0)),
+            own(11.0, Vec2::new(0.0, 1.0)),
+        ];
+        let mut c = start.clone();
+        let mut scratch = Vec::new();
+        extend_to_band(&k, &input, &mut c, &mut scratch);
+        let (wa, wc) = (k.w(1.2 * dx), k.w((0.81f64 + 2.25).sqrt() * dx));
+        assert!(wa > 0.0 && wc > 0.0 && wa != wc);
+        let kappa = (300.0 * wa + 500.0 * wc) / (wa + wc);
+        let normal = (n_a * wa + n_c * wc).normalize();
+        assert!((c[0].kappa - kappa).abs() <= 1e-12 * kappa, "{:?}", c[0]);
+        assert!((c[0].normal - normal).norm() <= 1e-12, "{:?}", c[0]);
+        // Surface and inner particles keep theirs.
+        assert_eq!(&c[1..], &start[1..]);
+
+        // The film: one surface neighbour above and one below, at 2 dx, normals opposite.
+        let film = [
+            (Vec2::zeros(), t),
+            (Vec2::new(0.0, 2.0 * dx), s),
+            (Vec2::new(0.0, -2.0 * dx), s),
+        ];
+        let (p, list, class) = band_scene(&film, &k);
+        let normals = vec![Vec2::zeros(); p.len()];
+        let moments = vec![Moments::default(); p.len()];
+        let input = SurfaceInputs {
+            particles: &p,
+            neighbours: &list,
+            moments: &moments,
+            class: &class,
+            normal: &normals,
+        };
+        let mut c = vec![
+            own(0.0, Vec2::zeros()),
+            own(400.0, Vec2::new(0.0, -1.0)),
+            own(400.0, Vec2::new(0.0, 1.0)),
+        ];
+        extend_to_band(&k, &input, &mut c, &mut scratch);
+        assert_eq!(c[0], Curvature::default(), "{:?}", c[0]);
     }
 }
