@@ -249,19 +249,34 @@ mod tests {
         assert_eq!(boundary_curvature(-0.25, 2.0), -0.25);
     }
 
-    /// Particles, a neighbour list and classes for a hand-placed band: `points` with their
-    /// classes; every particle's Eq. (8) normal zero (the band does not read it).
-    fn band_scene(
+    /// `extend_to_band` on hand-placed particles `points` (with their classes) whose
+    /// curvatures are `start`; every particle's Eq. (8) normal and moments zero (the band reads
+    /// neither).
+    fn band(
         points: &[(Vec2, SurfaceClass)],
+        start: &[Curvature],
         k: &CubicSpline,
-    ) -> (Particles, NeighbourList, Vec<SurfaceClass>) {
+    ) -> Vec<Curvature> {
         let mut p = Particles::new();
         for (x, _) in points {
             p.push(Kind::Fluid, *x, Vec2::zeros(), 1000.0, 1e-7);
         }
         let mut list = NeighbourList::default();
-        CellList::new().build(&p.pos, k.support(), &mut list);
-        (p, list, points.iter().map(|(_, c)| *c).collect())
+        // A list reaching beyond the support, as the solver's does (its skin).
+        CellList::new().build(&p.pos, 1.1 * k.support(), &mut list);
+        let class: Vec<SurfaceClass> = points.iter().map(|(_, c)| *c).collect();
+        let normals = vec![Vec2::zeros(); p.len()];
+        let moments = vec![Moments::default(); p.len()];
+        let input = SurfaceInputs {
+            particles: &p,
+            neighbours: &list,
+            moments: &moments,
+            class: &class,
+            normal: &normals,
+        };
+        let mut c = start.to_vec();
+        extend_to_band(k, &input, &mut c, &mut Vec::new());
+        c
     }
 
     /// The band's Shepard mean (`extend_to_band`): a transitional particle takes
@@ -289,16 +304,6 @@ mod tests {
             (Vec2::new(0.0, 3.1 * dx), s),
             (Vec2::new(-dx, 0.0), inner),
         ];
-        let (p, list, class) = band_scene(&points, &k);
-        let normals = vec![Vec2::zeros(); p.len()];
-        let moments = vec![Moments::default(); p.len()];
-        let input = SurfaceInputs {
-            particles: &p,
-            neighbours: &list,
-            moments: &moments,
-            class: &class,
-            normal: &normals,
-        };
         let own = |kappa: f64, normal: Vec2| Curvature { kappa, normal };
         let start = vec![
             own(-7.0, Vec2::new(1.0, 0.0)),
@@ -307,9 +312,7 @@ mod tests {
             own(1e6, Vec2::new(0.0, 1.0)),
             own(11.0, Vec2::new(0.0, 1.0)),
         ];
-        let mut c = start.clone();
-        let mut scratch = Vec::new();
-        extend_to_band(&k, &input, &mut c, &mut scratch);
+        let c = band(&points, &start, &k);
         let (wa, wc) = (k.w(1.2 * dx), k.w((0.81f64 + 2.25).sqrt() * dx));
         assert!(wa > 0.0 && wc > 0.0 && wa != wc);
         let kappa = (300.0 * wa + 500.0 * wc) / (wa + wc);
@@ -325,22 +328,12 @@ mod tests {
             (Vec2::new(0.0, 2.0 * dx), s),
             (Vec2::new(0.0, -2.0 * dx), s),
         ];
-        let (p, list, class) = band_scene(&film, &k);
-        let normals = vec![Vec2::zeros(); p.len()];
-        let moments = vec![Moments::default(); p.len()];
-        let input = SurfaceInputs {
-            particles: &p,
-            neighbours: &list,
-            moments: &moments,
-            class: &class,
-            normal: &normals,
-        };
-        let mut c = vec![
+        let start = [
             own(0.0, Vec2::zeros()),
             own(400.0, Vec2::new(0.0, -1.0)),
             own(400.0, Vec2::new(0.0, 1.0)),
         ];
-        extend_to_band(&k, &input, &mut c, &mut scratch);
+        let c = band(&film, &start, &k);
         assert_eq!(c[0], Curvature::default(), "{:?}", c[0]);
     }
 }
