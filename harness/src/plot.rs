@@ -15,6 +15,26 @@ use std::sync::Once;
 /// Width and height of every chart (px).
 pub const SIZE: (u32, u32) = (1100, 750);
 const FONT: &str = "sans-serif";
+
+/// The font size for a caption `text` on `area`: `size`, or the largest smaller size at which
+/// the text fits the area's width less its two `margin`s. plotters centres a caption and clips
+/// what overflows, which cut the first letters off the long titles of the melt-track maps.
+fn caption_size<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    text: &str,
+    size: u32,
+    margin: u32,
+) -> u32 {
+    let width = area.dim_in_pixel().0.saturating_sub(2 * margin);
+    let mut s = size;
+    while s > 12 {
+        match area.estimate_text_size(text, &(FONT, s).into_text_style(area)) {
+            Ok((w, _)) if w > width => s -= 1,
+            _ => break,
+        }
+    }
+    s
+}
 static FONT_INIT: Once = Once::new();
 
 fn init_font() {
@@ -316,7 +336,10 @@ impl LineChart {
         let root = BitMapBackend::new(path, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(&self.title, (FONT, 30))
+            .caption(
+                &self.title,
+                (FONT, caption_size(&root, &self.title, 30, 20)),
+            )
             .margin(20)
             .x_label_area_size(70)
             .y_label_area_size(100)
@@ -667,7 +690,10 @@ impl ParticleMap {
         root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
         let (left, right) = root.split_horizontally(canvas.0 - bar_w);
         let mut chart = ChartBuilder::on(&left)
-            .caption(&self.title, (FONT, 28))
+            .caption(
+                &self.title,
+                (FONT, caption_size(&left, &self.title, 28, 15)),
+            )
             .margin(15)
             .x_label_area_size(60)
             .y_label_area_size(90)
@@ -902,7 +928,10 @@ impl HeatMap {
         let bar_w = 190u32;
         let (left, right) = root.split_horizontally(SIZE.0 - bar_w);
         let mut chart = ChartBuilder::on(&left)
-            .caption(&self.title, (FONT, 24))
+            .caption(
+                &self.title,
+                (FONT, caption_size(&left, &self.title, 24, 15)),
+            )
             .margin(15)
             .x_label_area_size(60)
             .y_label_area_size(90)
