@@ -197,39 +197,49 @@ mod tests {
     /// Sum of delta V over a column of a flat slab, per unit width: 1 for a delta function.
     #[test]
     fn flat_slab_delta_integrals() {
-        let dx = 0.1;
-        let mut p = Particles::new();
-        for x in lattice_block(Vec2::zeros(), Vec2::new(4.0, 2.0), dx) {
-            p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
+        // At a unit-like spacing and at a physical one (the values are scale-free; at dx = 0.1
+        // with rho = 1000 the remainder (l rho) % m happens to equal l rho / m, 10).
+        for dx in [0.1, 2.5e-4] {
+            let mut p = Particles::new();
+            for x in lattice_block(Vec2::zeros(), Vec2::new(40.0 * dx, 20.0 * dx), dx) {
+                p.push(Kind::Fluid, x, Vec2::zeros(), 1000.0, 1000.0 * dx * dx);
+            }
+            let k = CubicSpline::new(1.5 * dx);
+            let mut list = NeighbourList::default();
+            CellList::new().build(&p.pos, 2.0 * k.h(), &mut list);
+            let mut s = SurfaceState::default();
+            s.analyse(&k, &p, &list, Some(&DetectionSettings::default()));
+            let input = s.inputs(&p, &list);
+            let in_column = |i: usize| (p.pos[i].x - 20.5 * dx).abs() < 1e-6 * dx;
+            let column = |delta: &[f64]| {
+                (0..p.len())
+                    .filter(|&i| in_column(i) && p.pos[i].y > 10.0 * dx)
+                    .map(|i| delta[i] * dx * dx / dx)
+                    .sum::<f64>()
+            };
+            let mut eq25 = Vec::new();
+            surface_delta(SurfaceDelta::Eq25, &input, 2.0 * k.h(), &mut eq25);
+            let mut layer = Vec::new();
+            surface_delta(SurfaceDelta::SurfaceLayer, &input, 2.0 * k.h(), &mut layer);
+            let (a, b) = (column(&eq25), column(&layer));
+            assert!(
+                (a - 1.0067).abs() < 1e-3,
+                "dx {dx}: Eq. (25) column integral {a}"
+            );
+            assert!(
+                (b - 1.0).abs() < 1e-12,
+                "dx {dx}: surface-layer column integral {b}"
+            );
+            // The surface layer alone carries 82 % of Eq. (25).
+            let top = (0..p.len())
+                .find(|&i| in_column(i) && p.pos[i].y > 19.0 * dx)
+                .unwrap();
+            assert!(
+                (eq25[top] * dx - 0.8194).abs() < 1e-3,
+                "dx {dx}: top layer {}",
+                eq25[top] * dx
+            );
         }
-        let k = CubicSpline::new(1.5 * dx);
-        let mut list = NeighbourList::default();
-        CellList::new().build(&p.pos, 2.0 * k.h(), &mut list);
-        let mut s = SurfaceState::default();
-        s.analyse(&k, &p, &list, Some(&DetectionSettings::default()));
-        let input = s.inputs(&p, &list);
-        let column = |delta: &[f64]| {
-            (0..p.len())
-                .filter(|&i| (p.pos[i].x - 2.05).abs() < 1e-9 && p.pos[i].y > 1.0)
-                .map(|i| delta[i] * dx * dx / dx)
-                .sum::<f64>()
-        };
-        let mut eq25 = Vec::new();
-        surface_delta(SurfaceDelta::Eq25, &input, 2.0 * k.h(), &mut eq25);
-        let mut layer = Vec::new();
-        surface_delta(SurfaceDelta::SurfaceLayer, &input, 2.0 * k.h(), &mut layer);
-        let (a, b) = (column(&eq25), column(&layer));
-        assert!((a - 1.0067).abs() < 1e-3, "Eq. (25) column integral {a}");
-        assert!((b - 1.0).abs() < 1e-12, "surface-layer column integral {b}");
-        // The surface layer alone carries 82 % of Eq. (25).
-        let top = (0..p.len())
-            .find(|&i| (p.pos[i].x - 2.05).abs() < 1e-9 && p.pos[i].y > 2.0 - dx)
-            .unwrap();
-        assert!(
-            (eq25[top] * dx - 0.8194).abs() < 1e-3,
-            "top layer {}",
-            eq25[top] * dx
-        );
     }
 
     #[test]
