@@ -41,7 +41,7 @@ import csv
 import json
 import os
 import sys
-from collections import OrderedDict
+from collections import Counter, OrderedDict
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 STATUS = {
@@ -115,9 +115,7 @@ def load(dirs):
         # sample nor restricted by --re.
         whole = set()
         if os.path.exists(list_file) and "sample:" not in commit and "only:" not in commit:
-            per = {}
-            for t in tested:
-                per[t[0]] = per.get(t[0], 0) + 1
+            per = Counter(t[0] for t in tested)
             whole = {f for f, n in per.items() if in_file.get(f, (None,))[0] == n}
         for name in [k for k, v in outcomes.items() if v[0] in whole]:
             del outcomes[name]
@@ -128,14 +126,11 @@ def load(dirs):
 
 def apply_moves(outcomes):
     """Drops the outcomes that moved.csv says are superseded: re-tested under their current
-    name, or of code that no longer exists. Returns the rows applied."""
-    applied = []
+    name, or of code that no longer exists."""
     for r in read_csv("moved.csv"):
         old, now = r["mutant"], r["now"]
         if old in outcomes and (not now or now in outcomes):
             del outcomes[old]
-            applied.append(r)
-    return applied
 
 
 def load_reasons(name):
