@@ -282,6 +282,26 @@ fn the_fused_conduction_is_the_standalone_sum() {
             _ => assert!(moments[i].gamma > 0.0),
         }
     }
+    // The moments do not depend on whether the pass conducts: without the conduction rate
+    // (the heat records still read, for the solid flag) they are bitwise the same.
+    let mut moments_only = Vec::new();
+    let mut rates = vec![Default::default(); p.len()];
+    fluid::pair_pass(
+        &k,
+        &terms,
+        &points,
+        Some(&heat),
+        list,
+        None,
+        &mut rates,
+        PassOutputs {
+            moments: Some(&mut moments_only),
+            heat_rate: None,
+        },
+    );
+    for i in 0..p.len() {
+        assert_eq!(moments_only[i], moments[i], "particle {i}, moments alone");
+    }
 }
 
 /// A melting slab under a moving beam with every thermal term and the surface forces.
