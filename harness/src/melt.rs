@@ -105,6 +105,78 @@ pub fn melt_boundary(melted: &[Vec2], lo: f64, columns: usize, dx: f64) -> Vec<(
         .collect()
 }
 
+/// The area of the holes in the melt (m^2, per unit depth): the points of a grid of spacing
+/// dx/4 that lie more than dx below the top of the material in their column (the highest
+/// particle centre within 0.75 dx in x) and above its lowest particle, are farther than
+/// 0.9 dx from every particle of material, and whose nearest particle (within 2 dx) has
+/// melted. No point of a square lattice is farther than dx / sqrt(2) = 0.71 dx from a particle,
+/// so a lattice, or a liquid whose particles keep about that order, has none; a gap of one
+/// missing row (two dx between rows) has a strip of them. The holes between powder grains
+/// that have not melted are left out (their nearest particles have not melted).
+pub fn melt_void_area(frame: &Frame, melted: impl Fn(&FrameParticle) -> bool, dx: f64) -> f64 {
+    use std::collections::HashMap;
+    let pts = &frame.material;
+    if pts.is_empty() {
+        return 0.0;
+    }
+    let cell_of = |x: Vec2| ((x.x / dx).floor() as i64, (x.y / dx).floor() as i64);
+    let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for (i, q) in pts.iter().enumerate() {
+        cells.entry(cell_of(q.pos)).or_default().push(i);
+    }
+    let (mut x_lo, mut x_hi, mut y_lo) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY);
+    for q in pts {
+        x_lo = x_lo.min(q.pos.x);
+        x_hi = x_hi.max(q.pos.x);
+        y_lo = y_lo.min(q.pos.y);
+    }
+    let step = 0.25 * dx;
+    let columns = ((x_hi - x_lo) / step).floor() as usize + 1;
+    // The top of each grid column: the highest centre within 0.75 dx of it.
+    let mut top = vec![f64::NEG_INFINITY; columns];
+    for q in pts {
+        let first = ((q.pos.x - 0.75 * dx - x_lo) / step).ceil().max(0.0) as usize;
+        let mut c = first;
+        while c < columns && x_lo + c as f64 * step - q.pos.x < 0.75 * dx {
+            top[c] = top[c].max(q.pos.y);
+            c += 1;
+        }
+    }
+    let (hole2, reach2) = ((0.9 * dx).powi(2), (2.0 * dx).powi(2));
+    let mut holes = 0usize;
+    for (c, &t) in top.iter().enumerate() {
+        let x = x_lo + c as f64 * step;
+        let mut y = t - dx;
+        while y >= y_lo {
+            let q = Vec2::new(x, y);
+            let (cx, cy) = cell_of(q);
+            let mut nearest: Option<(f64, usize)> = None;
+            for ox in -2..=2 {
+                for oy in -2..=2 {
+                    for &j in cells
+                        .get(&(cx + ox, cy + oy))
+                        .map_or(&[][..], |v| v.as_slice())
+                    {
+                        let d2 = (pts[j].pos - q).norm_squared();
+                        if nearest.is_none_or(|(b, _)| d2 < b) {
+                            nearest = Some((d2, j));
+                        }
+                    }
+                }
+            }
+            if let Some((d2, j)) = nearest
+                && d2 > hole2
+                && d2 <= reach2
+                && melted(&pts[j])
+            {
+                holes += 1;
+            }
+            y -= step;
+        }
+    }
+    holes as f64 * step * step
+}
+
 /// The deepest point below y = 0 of the isotherm `level` (m): in each column of width dx, the
 /// depth at which T falls below `level` from the top, linear between particle centres (0 when
 /// no column reaches it). `scratch` holds (column, depth, T) of the particles between calls.
@@ -313,4 +385,61 @@ pub fn melt_physics(m: &MeltModel) -> meltsph::Physics {
     });
     ph.density_error_limit = Some(m.density_error_limit);
     ph
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A square lattice block of n x n particles of spacing dx, every one at `max_t`, less
+    /// those within `hole` of its centre.
+    fn block(n: usize, dx: f64, max_t: f64, hole: f64) -> Frame {
+        let centre = Vec2::new(0.5 * (n - 1) as f64 * dx, -0.5 * (n - 1) as f64 * dx);
+        let material = (0..n * n)
+            .map(|k| Vec2::new((k % n) as f64 * dx, -((k / n) as f64) * dx))
+            .filter(|x| (x - centre).norm() >= hole)
+            .map(|pos| FrameParticle {
+                pos,
+                vel: Vec2::zeros(),
+                kind: Kind::Fluid,
+                t: max_t,
+                max_t,
+            })
+            .collect();
+        Frame {
+            time: 0.0,
+            material,
+        }
+    }
+
+    #[test]
+    fn a_lattice_has_no_holes_and_a_removed_disc_is_one() {
+        let dx = 2.0e-6;
+        let melted = |q: &FrameParticle| q.max_t >= 1700.0;
+        assert_eq!(melt_void_area(&block(21, dx, 2000.0, 0.0), melted, dx), 0.0);
+        // The particles within 2.5 dx of the centre removed: every point within 1.6 dx of the
+        // centre is farther than 0.9 dx from the rest, and no point beyond 2.5 + 0.71 dx is
+        // (its nearest lattice site is still there).
+        let hole = melt_void_area(&block(21, dx, 2000.0, 2.5 * dx), melted, dx) / (dx * dx);
+        let pi = std::f64::consts::PI;
+        assert!(
+            hole >= pi * 1.6 * 1.6 - 1.0 && hole <= pi * 3.21 * 3.21,
+            "hole area {hole} dx^2"
+        );
+        // The same hole in material that has not melted is not a hole in the melt.
+        assert_eq!(
+            melt_void_area(&block(21, dx, 900.0, 2.5 * dx), melted, dx),
+            0.0
+        );
+        // A missing row under the top (a skin over a gap of two spacings): a strip of holes
+        // along the block, the gap's points more than dx below the top that are farther than
+        // 0.9 dx from both rows (the row y = -dx of the grid: a quarter of dx deep).
+        let mut skin = block(21, dx, 2000.0, 0.0);
+        skin.material.retain(|q| (q.pos.y + dx).abs() > 1e-3 * dx);
+        let strip = melt_void_area(&skin, melted, dx) / (dx * dx);
+        assert!(
+            strip > 0.1 * 19.0 && strip < 0.5 * 21.0,
+            "strip area {strip} dx^2"
+        );
+    }
 }

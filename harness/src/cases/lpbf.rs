@@ -966,6 +966,14 @@ pub(crate) fn run(p: &LpbfParams, ctx: &mut RunContext) -> Result<CaseOutput, Ca
             continue;
         };
         out.metrics.extend(track_rows(&track));
+        let phase = mat.phase_change();
+        let end = track.frames.last().expect("the end's frame");
+        out.metrics.push(MetricRow::info(
+            name,
+            "melt_void_area_um2",
+            melt::melt_void_area(end, |q| phase.ever_melted(q.max_t), p.dx) * um * um,
+            "um^2",
+        ));
         if matches!(
             variant,
             LpbfVariant::Bare200 | LpbfVariant::BareConduction200
