@@ -49,6 +49,7 @@ use crate::metrics::MetricRow;
 use crate::params::Allowed;
 use crate::plot::{Legend, LineChart, Mark, ParticleMap, Series};
 use crate::report::{ReportSpec, Sweep};
+use crate::scenes::DeltaChoice;
 use crate::slab::{self, WALL_LAYERS};
 
 /// One variant of the texturing case.
@@ -159,6 +160,8 @@ case_params! {
         shifting: bool = true, "-", Allowed::Any;
         /// Mach number that sets alpha_s = Ma (Sun et al. 2017): the largest melt speed over c0.
         shifting_mach: f64 = 0.04, "1", Allowed::open_closed(0.0, 1.0);
+        /// Surface delta function of the tension force: each variant's scheme's default (Eq. 25 for the paper's scheme, the band delta for geometric-fit), or eq25, surface-layer, band, spread-layer (lpbf-316l README, the skin over the gap).
+        surface_delta: DeltaChoice = DeltaChoice::Default, "-", Allowed::OneOf(DeltaChoice::NAMES);
         /// Variants to run.
         variants: Vec<TexturingVariant> = TexturingVariant::ALL.to_vec(), "-", Allowed::OneOf(TexturingVariant::NAMES);
         /// The longest run: it ends earlier, when every particle is solid again.
@@ -292,6 +295,9 @@ fn physics(p: &TexturingParams, mat: &Material, variant: TexturingVariant, rho0:
         density_error_limit: p.density_error_limit,
     });
     ph.barrier = p.barrier.then(|| Barrier::for_scene(ph.h(), p.c0));
+    if let Some(t) = ph.surface.as_mut().and_then(|s| s.tension.as_mut()) {
+        t.delta = p.surface_delta.resolve(variant.curvature());
+    }
     ph
 }
 
