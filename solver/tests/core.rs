@@ -461,6 +461,9 @@ fn fused_fluid_and_moments_pass_equals_the_separate_passes() {
             p.rho[i] = 1000.0 * (1.0 + 0.01 * s);
             p.pressure[i] = ph.c0 * ph.c0 * (p.rho[i] - ph.rho0);
         }
+        // Two coincident particles, which the moments leave out of each other's sums.
+        let mid = p.len() / 2;
+        p.pos[mid + 1] = p.pos[mid];
         let kernel = Kernel::new(ph.kernel, ph.h());
         let terms = FluidTerms::new(&ph, kernel.w(ph.dx));
         let mut list = NeighbourList::default();

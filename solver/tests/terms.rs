@@ -643,6 +643,15 @@ fn tensile_correction_repels_a_stretched_pair_at_eps_f_to_the_n() {
     let correction = -m * 0.2 * (-pj / (rho.1 * rho.1)) * f4 * grad_x;
     assert!((off.acc.x - pressure).abs() < 1e-9 * pressure.abs());
     assert!((on.acc.x - off.acc.x - correction).abs() < 1e-9 * correction.abs());
+    // One pressure exactly zero (rho = rho0), the other positive: not both positive and
+    // neither negative, so R_ij = 0 and the correction adds nothing (bitwise), whichever of
+    // the two is the zero one.
+    for rho in [(RHO0, RHO0 + 1.0), (RHO0 + 1.0, RHO0)] {
+        let (off, _) = pair(tensile(false), r, v, rho);
+        let (on, _) = pair(tensile(true), r, v, rho);
+        assert!(off.acc.x != 0.0);
+        assert_eq!(on.acc, off.acc, "densities {rho:?}");
+    }
 }
 
 /// XSPH (Monaghan 1989) on a pair: eps m_j / rho_bar (u_j - u_i) W_ij with
