@@ -282,6 +282,19 @@ fn the_fused_conduction_is_the_standalone_sum() {
             _ => assert!(moments[i].gamma > 0.0),
         }
     }
+    // A solid particle's moments are the sums over all its neighbours that a fluid particle
+    // gets (`moments_of_points`, the solid counted as fluid), bitwise.
+    let mut as_fluid = points.clone();
+    for (q, kind) in as_fluid.iter_mut().zip(&p.kind) {
+        if *kind == Kind::Solid {
+            q.fluid = 1.0;
+        }
+    }
+    let mut expected = Vec::new();
+    meltsph::surface::moments::moments_of_points(&k, &as_fluid, list, &mut expected);
+    for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Solid) {
+        assert_eq!(moments[i], expected[i], "solid particle {i}");
+    }
     // The moments do not depend on whether the pass conducts: without the conduction rate
     // (the heat records still read, for the solid flag) they are bitwise the same.
     let mut moments_only = Vec::new();
