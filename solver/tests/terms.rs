@@ -1087,6 +1087,38 @@ fn tension_is_sigma_kappa_delta_n_at_every_particle() {
     }
 }
 
+/// The band delta carries only a surface-only curvature to the transitional particles: for
+/// the schemes that give every particle its own curvature (plain, kernel-correction, kgc,
+/// ccsf) it is Eq. (25), and the rates are bitwise those of Eq. (25).
+#[test]
+fn the_band_delta_changes_nothing_for_a_curvature_of_every_particle() {
+    use meltsph::surface::{SurfaceDelta, Tension};
+    let dx = 1e-4;
+    let radius = 20.0 * dx;
+    for scheme in [
+        CurvatureScheme::Plain,
+        CurvatureScheme::KernelCorrection,
+        CurvatureScheme::Kgc,
+        CurvatureScheme::Ccsf,
+    ] {
+        let rates_with = |delta| {
+            let mut surface = SurfacePhysics::tension(0.07, scheme);
+            let mut tension = Tension::new(scheme);
+            tension.delta = delta;
+            surface.tension = Some(tension);
+            disc(dx, radius, true, surface, None).1
+        };
+        let (eq25, band) = (
+            rates_with(SurfaceDelta::Eq25),
+            rates_with(SurfaceDelta::Band),
+        );
+        assert!(eq25.iter().any(|r| r.acc.norm() > 0.0));
+        for i in 0..eq25.len() {
+            assert_eq!(eq25[i].acc, band[i].acc, "{} particle {i}", scheme.name());
+        }
+    }
+}
+
 /// Which terms need the surface set and the temperature: the geometric schemes and a delta
 /// other than Eq. (25) detect the surface; the Marangoni force and the recoil read T.
 #[test]
