@@ -240,8 +240,9 @@ fn the_fused_conduction_is_the_standalone_sum() {
     let mut terms_physics = sim.physics().clone();
     terms_physics.viscosity = None;
     let terms = FluidTerms::new(&terms_physics, k.w(DX));
-    // The fused pass's conduction, with or without the surface moments.
-    let fused_pass = |moments: Option<&mut Vec<_>>| {
+    // The fused pass's conduction (empty when `conduct` is false), with or without the
+    // surface moments.
+    let fused_pass = |moments: Option<&mut Vec<_>>, conduct: bool| {
         let mut rates = vec![Default::default(); p.len()];
         let mut heat_rate = Vec::new();
         fluid::pair_pass(
@@ -254,19 +255,19 @@ fn the_fused_conduction_is_the_standalone_sum() {
             &mut rates,
             PassOutputs {
                 moments,
-                heat_rate: Some(&mut heat_rate),
+                heat_rate: conduct.then_some(&mut heat_rate),
             },
         );
         heat_rate
     };
     let mut moments = Vec::new();
-    let fused = fused_pass(Some(&mut moments));
+    let fused = fused_pass(Some(&mut moments), true);
     assert!(alone.iter().any(|r| *r != 0.0));
     for i in 0..p.len() {
         assert_eq!(fused[i].to_bits(), alone[i].to_bits(), "particle {i}");
     }
     // Without the moments (no surface physics) the fixed particles conduct the same.
-    let heat_only = fused_pass(None);
+    let heat_only = fused_pass(None, true);
     assert!((0..p.len()).any(|i| p.kind[i] == Kind::Solid && alone[i] != 0.0));
     for i in 0..p.len() {
         assert_eq!(
@@ -298,20 +299,7 @@ fn the_fused_conduction_is_the_standalone_sum() {
     // The moments do not depend on whether the pass conducts: without the conduction rate
     // (the heat records still read, for the solid flag) they are bitwise the same.
     let mut moments_only = Vec::new();
-    let mut rates = vec![Default::default(); p.len()];
-    fluid::pair_pass(
-        &k,
-        &terms,
-        &points,
-        Some(&heat),
-        list,
-        None,
-        &mut rates,
-        PassOutputs {
-            moments: Some(&mut moments_only),
-            heat_rate: None,
-        },
-    );
+    assert!(fused_pass(Some(&mut moments_only), false).is_empty());
     for i in 0..p.len() {
         assert_eq!(moments_only[i], moments[i], "particle {i}, moments alone");
     }
